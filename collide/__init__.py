@@ -1,0 +1,27 @@
+"""collide: colliding viscoelastic spheres and the similarity scaling of granular systems.
+
+Built on T. Pöschel, C. Salueña and T. Schwager, "Scaling properties of granular
+materials", Phys. Rev. E 64, 011308 (2001).
+
+Importing collide switches JAX to float64 (``jax_enable_x64``): a silent float32
+restitution coefficient would be wrong. This is the package's only global state.
+"""
+
+import jax as _jax
+
+_jax.config.update("jax_enable_x64", True)
+
+from . import symbolic  # noqa: E402
+from .materials import MATERIALS, Material, Pair, material, pair  # noqa: E402
+from .scaling import Analogue, System, find_analogue, naive_scale, scale  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    # derivations
+    "symbolic",
+    # materials
+    "Material", "Pair", "MATERIALS", "material", "pair",
+    # similarity
+    "System", "scale", "naive_scale", "find_analogue", "Analogue",
+]

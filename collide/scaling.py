@@ -1,0 +1,180 @@
+"""Similarity transform of a whole granular system (Table II of the paper).
+
+With gravity and density held fixed and every length scaled by alpha, time
+scales as sqrt(alpha) (eq. 10) and mass as alpha^3, so a quantity of
+dimension L^a T^b M^c scales as alpha^(a + b/2 + 3c)
+(:func:`collide.symbolic.similarity_exponent`). Every field of a system or
+scene declares its dimension (:mod:`collide._dims`), so :func:`scale` is one
+generic function: it gives Y' = alpha Y, (Y/(rho(1-nu^2)))' = alpha Y/(rho(1-nu^2)),
+A' = sqrt(alpha) A, mu' = mu (eqs. 14-18) and gamma_t' = alpha^(5/2) gamma_t.
+
+:func:`naive_scale` scales only the geometry (lengths, and durations and
+output times by sqrt(alpha) for a fair comparison) and keeps the material.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from . import _validate as check
+from . import symbolic
+from ._dims import dims_of, label, quantity
+from .materials import MATERIALS, Material
+
+__all__ = ["System", "scale", "naive_scale", "scale_factor", "find_analogue", "Analogue",
+           "table1"]
+
+
+@lru_cache(maxsize=None)
+def _exponent(dim: tuple) -> float:
+    return float(symbolic.similarity_exponent(*dim))
+
+
+def scale_factor(dim: tuple, alpha: float) -> float:
+    """alpha^p for a quantity of dimension ``dim = (L, T, M)``."""
+    return float(alpha) ** _exponent(tuple(dim))
+
+
+def _scale_value(value, factor):
+    if value is None or factor == 1.0:
+        return value
+    if isinstance(value, np.ndarray):
+        out = value * factor
+        out.setflags(write=False)
+        return out
+    if isinstance(value, tuple):
+        return tuple(v * factor for v in value)
+    return value * factor
+
+
+def _transform(obj, alpha: float, naive: bool):
+    if not dataclasses.is_dataclass(obj):
+        raise TypeError(f"system must be a dataclass with dimension-tagged fields, got {type(obj)}")
+    changes = {}
+    for name, (dim, is_material) in dims_of(obj).items():
+        value = getattr(obj, name)
+        if dataclasses.is_dataclass(value):
+            if naive and isinstance(value, Material):
+                continue
+            changes[name] = _transform(value, alpha, naive)
+        elif dim is not None and not (naive and is_material):
+            changes[name] = _scale_value(value, scale_factor(dim, alpha))
+    if isinstance(obj, Material) and not naive:
+        changes["name"] = f"{obj.name} (scaled, alpha={alpha:g})"
+        changes["source"] = f"similarity transform of {obj.name}: {obj.source}"
+    return dataclasses.replace(obj, **changes)
+
+
+def scale(system, alpha: float):
+    """The faithfully scaled system S' of Table II (a new object).
+
+    Every declared quantity is multiplied by alpha^(a + b/2 + 3c); its time unit
+    is sqrt(alpha) times the original's (``system.time`` scales so, and
+    :func:`scale_factor` ``((0, 1, 0), alpha)`` gives the factor).
+    """
+    alpha = check.positive("alpha", alpha)
+    return _transform(system, alpha, naive=False)
+
+
+def naive_scale(system, alpha: float):
+    """Scale lengths (and times by sqrt(alpha)) only, keeping the material."""
+    alpha = check.positive("alpha", alpha)
+    return _transform(system, alpha, naive=True)
+
+
+@dataclass(frozen=True)
+class System:
+    """A granular system as far as the similarity transform is concerned.
+
+    Parameters
+    ----------
+    material : Material
+    radius : float
+        Mean particle radius [m].
+    length : float
+        Container (plane) length [m].
+    time : float
+        An observation time [s]; scales as sqrt(alpha).
+    impact_speed : float or None
+        A typical impact speed [m/s]; scales as sqrt(alpha).
+    mu : float
+        Friction coefficient (dimensionless, invariant, eq. 18).
+    """
+
+    material: Material = label()  # nested: scaled field by field
+    radius: float = quantity(L=1)
+    length: float = quantity(L=1, default=10.0)
+    time: float = quantity(T=1, default=0.0)
+    impact_speed: float | None = quantity(L=1, T=-1, default=None)
+    mu: float | None = quantity(material=True, default=None)
+
+    def __post_init__(self):
+        object.__setattr__(self, "radius", check.positive("radius", self.radius))
+        object.__setattr__(self, "length", check.positive("length", self.length))
+        object.__setattr__(self, "time", check.nonnegative("time", self.time))
+        if self.impact_speed is not None:
+            object.__setattr__(self, "impact_speed",
+                               check.positive("impact_speed", self.impact_speed))
+        if self.mu is not None:
+            object.__setattr__(self, "mu", check.nonnegative("mu", self.mu))
+
+
+@dataclass(frozen=True)
+class Analogue:
+    """A real material ranked as a stand-in for the scaled one."""
+
+    name: str
+    elastic_constant: float  #: Y/(rho(1-nu^2)) of the candidate [m^2/s^2]
+    relative_mismatch: float  #: candidate / required - 1
+    required_A: float | None  #: sqrt(alpha) A of the original [s], None if unknown
+    b_relative_change: float  #: b(candidate)/b(required) - 1 with A as required
+    material: Material
+
+
+def find_analogue(material: Material, alpha: float, candidates=None) -> list[Analogue]:
+    """Rank real materials by how well they meet (Y/(rho(1-nu^2)))' = alpha Y/(rho(1-nu^2)).
+
+    The ranking is by |log(E_candidate / E_required)|. b depends on the
+    material through A E^(2/5) (eq. 8), so with the required A the mismatch
+    changes b by (E_candidate/E_required)^(2/5) - 1.
+    """
+    alpha = check.positive("alpha", alpha)
+    # the paper's chute material is a model, not a material one can buy
+    candidates = [m for m in MATERIALS.values() if m.name != "chute"] if candidates is None else (
+        candidates.values() if isinstance(candidates, dict) else candidates)
+    target = scale(material, alpha)
+    required = target.elastic_constant
+    b_power = float(symbolic.b_expr.as_powers_dict()[symbolic.kappa])  # b ∝ (kappa/m)^(2/5) ∝ E^(2/5)
+    out = []
+    for cand in candidates:
+        ratio = cand.elastic_constant / required
+        out.append(Analogue(
+            name=cand.name, elastic_constant=cand.elastic_constant,
+            relative_mismatch=ratio - 1.0, required_A=target.A,
+            b_relative_change=ratio**b_power - 1.0, material=cand))
+    out.sort(key=lambda a: abs(math.log1p(a.relative_mismatch)))
+    return out
+
+
+def table1():
+    """The paper's Table I: the original chute system and its scalings by 1/16 and 16.
+
+    Returns ``{column: {row: value}}`` in SI units (lengths [m], rho [kg/m^3],
+    Y/(1-nu^2) [Pa], A [s], mu).
+    """
+    from .materials import material
+
+    original = System(material=material("chute"), radius=0.05, length=10.0, mu=0.1)
+    columns = {"original": original, "scaled I": scale(original, 1 / 16),
+               "scaled II": scale(original, 16.0)}
+    return {
+        col: {"plane length": s.length, "particle diameter": 2 * s.radius,
+              "rho": s.material.rho, "Y/(1-nu^2)": s.material.reduced_modulus,
+              "A": s.material.A, "mu": s.mu}
+        for col, s in columns.items()
+    }

@@ -1,0 +1,255 @@
+"""The derivations of Pöschel, Salueña & Schwager, done in SymPy.
+
+This module is the single home of the formulas. Every expression below is
+*derived* from the equation of motion (5) of the paper, not typed in; the
+tests compare each one with the form printed in the paper. The numeric code
+of collide uses functions generated from these expressions
+(:func:`generate_source` writes ``collide/_generated.py``; a test checks the
+file is current).
+
+Equation numbers refer to T. Pöschel, C. Salueña and T. Schwager,
+"Scaling properties of granular materials", Phys. Rev. E 64, 011308 (2001),
+doi:10.1103/PhysRevE.64.011308.
+
+Names
+-----
+xi0, tau0
+    Characteristic compression and time, eq. (7).
+dimensionless_eom, elastic_coefficient, b_expr
+    Eq. (6): ``x'' + (5/4) x^{3/2} + b sqrt(x) x' = 0``.
+radius_function, F_homogeneity
+    Eqs. (8)-(9): ``F(alpha R_i, alpha R_j) = F(R_i, R_j) / alpha``.
+scaling_solution, elastic_constant_factor, A_factor, mu_factor, gamma_t_factor
+    Eqs. (11)-(18): the faithful similarity transform.
+naive_b_exponent
+    How b changes under naive (length-only) scaling: ``alpha^(-9/10)``.
+similarity_exponent
+    The rule of dimensions: ``L^a T^b M^c`` scales as ``alpha^(a + b/2 + 3c)``.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+__all__ = [
+    "t", "xi", "xi_dot", "kappa", "m_eff", "A", "g", "Y", "nu", "rho", "R_i", "R_j",
+    "alpha", "mu", "gamma_t", "x", "v", "b",
+    "eom_residual", "xi0", "tau0", "elastic_coefficient", "b_expr", "dimensionless_eom",
+    "kappa_expr", "R_eff_expr", "m_eff_expr", "sphere_mass_expr", "radius_function",
+    "F_printed", "F_homogeneity", "prefactor_expansion",
+    "scaling_solution", "kappa_over_m_factor", "A_factor", "elastic_constant_factor",
+    "Y_factor", "mu_factor", "gamma_t_factor", "naive_b_exponent", "similarity_exponent",
+    "normal_force_expr", "hertz_energy_expr", "dimensionless_force_expr",
+    "dimensionless_rhs_expr", "tangential_force_expr", "normal_force_clipped_expr", "generate_source",
+]
+
+# --- symbols -----------------------------------------------------------------
+t, tau = sp.symbols("t tau", positive=True)
+xi = sp.Symbol("xi", nonnegative=True)
+xi_dot, xi_ddot = sp.symbols("xi_dot xi_ddot", real=True)
+kappa, m_eff, A, g = sp.symbols("kappa m_eff A g", positive=True)
+Y, nu, rho = sp.symbols("Y nu rho", positive=True)
+Y_i, Y_j, nu_i, nu_j = sp.symbols("Y_i Y_j nu_i nu_j", positive=True)
+R_i, R_j, m_i, m_j, R_eff = sp.symbols("R_i R_j m_i m_j R_eff", positive=True)
+alpha, mu, gamma_t, G = sp.symbols("alpha mu gamma_t G", positive=True)
+x, v, x_ddot = sp.symbols("x v x_ddot", real=True)
+b = sp.Symbol("b", nonnegative=True)
+v_t, F_n = sp.symbols("v_t F_n", real=True)
+
+# --- the contact laws, eqs. (2)-(3) --------------------------------------------
+#: Effective radius and mass of a pair.
+R_eff_expr = R_i * R_j / (R_i + R_j)
+m_eff_expr = m_i * m_j / (m_i + m_j)
+#: Mass of a sphere, m = (4/3) pi rho R^3.
+sphere_mass_expr = sp.Rational(4, 3) * sp.pi * rho * R_i**3
+#: Hertz prefactor for two materials; for equal ones it is eq. (2),
+#: kappa = 2Y/(3(1-nu^2)) sqrt(R_eff)  (1/E* = (1-nu_i^2)/Y_i + (1-nu_j^2)/Y_j).
+kappa_expr = sp.Rational(4, 3) * sp.sqrt(R_eff) / ((1 - nu_i**2) / Y_i + (1 - nu_j**2) / Y_j)
+
+#: Elastic energy whose derivative is the Hertz force: (2/5) kappa xi^(5/2).
+hertz_energy_expr = sp.Rational(2, 5) * kappa * xi ** sp.Rational(5, 2)
+_F_el = sp.diff(hertz_energy_expr, xi)  # Hertz, eq. (2)
+#: Viscoelastic normal force, eqs. (2)+(3): F = kappa xi^(3/2) + A xi_dot dF_el/dxi.
+normal_force_expr = _F_el + A * xi_dot * sp.diff(_F_el, xi)
+#: Regularised Coulomb friction of the paper's simple type (F_t = mu F_n when sliding).
+tangential_force_expr = -sp.sign(v_t) * sp.Min(gamma_t * sp.Abs(v_t), mu * F_n)
+#: The normal force clipped at zero: never attractive (the force-end criterion).
+normal_force_clipped_expr = sp.Max(0, normal_force_expr)
+
+# --- equation of motion (5) and its scales (7) ---------------------------------
+#: Left-hand side of eq. (5): xi'' + F_n/m_eff.
+eom_residual = xi_ddot + normal_force_expr / m_eff
+
+_xi0 = sp.Symbol("xi_0", positive=True)
+# eq. (7): m_eff g^2/2 equals the elastic energy at maximal compression.
+_u = sp.Symbol("u", positive=True)  # u = xi_0^(5/2): the energy balance is linear in u
+(_u_sol,) = sp.solve(sp.Eq(m_eff * g**2 / 2, hertz_energy_expr.subs(xi, _u ** sp.Rational(2, 5))), _u)
+xi0 = sp.powsimp(sp.expand_power_base(_u_sol ** sp.Rational(2, 5), force=True), force=True)
+tau0 = xi0 / g
+
+# eq. (6): xi = xi0 x(tau), t = tau0 tau, so xi' = (xi0/tau0) x', xi'' = (xi0/tau0^2) x''.
+_eom_scaled = eom_residual.subs(
+    {xi: xi0 * x, xi_dot: xi0 / tau0 * v, xi_ddot: xi0 / tau0**2 * x_ddot}
+)
+_eom_dimless = sp.expand(sp.powsimp(sp.expand(_eom_scaled / (xi0 / tau0**2)), force=True))
+#: Coefficient of x^(3/2) in eq. (6): 5/4.
+elastic_coefficient = sp.simplify(_eom_dimless.coeff(x_ddot, 0).subs(v, 0) / x ** sp.Rational(3, 2))
+#: Prefactor of sqrt(x) x' in eq. (6), the paper's only free parameter.
+b_expr = sp.simplify(sp.diff(_eom_dimless, v) / sp.sqrt(x))
+#: Eq. (6) with the prefactor named b.
+dimensionless_eom = x_ddot + elastic_coefficient * x ** sp.Rational(3, 2) + b * sp.sqrt(x) * v
+#: Total dimensionless normal force of eq. (6) (the force-end criterion), and x''.
+dimensionless_force_expr = elastic_coefficient * x ** sp.Rational(3, 2) + b * sp.sqrt(x) * v
+dimensionless_rhs_expr = -dimensionless_force_expr
+
+# --- eqs. (8)-(9): the radius function -------------------------------------------
+_E = sp.Symbol("E", positive=True)  # the elastic constant Y/(rho (1-nu^2))
+_same = {Y_i: Y, Y_j: Y, nu_i: nu, nu_j: nu}
+_kappa_pair = kappa_expr.subs(_same).subs(R_eff, R_eff_expr)
+_m_pair = m_eff_expr.subs({m_i: sphere_mass_expr, m_j: sphere_mass_expr.subs(R_i, R_j)})
+_k_over_m = sp.simplify((_kappa_pair / _m_pair).subs(Y, _E * rho * (1 - nu**2)))
+#: F(R_i, R_j), eq. (9): what is left of (kappa/m_eff)^(2/5) after (2 pi)^(-2/5) E^(2/5).
+radius_function = sp.simplify(
+    sp.powsimp(sp.expand_power_base(_k_over_m ** sp.Rational(2, 5) * (2 * sp.pi) ** sp.Rational(2, 5)
+                                    / _E ** sp.Rational(2, 5), force=True), force=True)
+)
+#: F as printed in eq. (9).
+F_printed = (R_i * R_j / (R_i + R_j)) ** sp.Rational(1, 5) / (
+    (R_i**3 * R_j**3 / (R_i**3 + R_j**3)) ** sp.Rational(2, 5)
+)
+#: F(alpha R_i, alpha R_j) / F(R_i, R_j); simplifies to 1/alpha.
+F_homogeneity = sp.simplify(radius_function.subs({R_i: alpha * R_i, R_j: alpha * R_j},
+                                                 simultaneous=True) / radius_function)
+#: Eq. (8): A (kappa/m_eff)^(2/5) g^(1/5) expressed through F and E.
+prefactor_expansion = (2 * sp.pi) ** sp.Rational(-2, 5) * A * radius_function * g ** sp.Rational(1, 5) \
+    * _E ** sp.Rational(2, 5)
+
+# --- eqs. (10)-(15): the faithful similarity transform -------------------------
+_K, _Kp, _Ap = sp.symbols("K K_p A_p", positive=True)  # kappa/m_eff, scaled, and A'
+_xs, _vs = sp.symbols("xi_s v_s", positive=True)
+# eq. (11) written in unprimed variables with eq. (12): xi' = alpha xi,
+# dxi'/dt' = sqrt(alpha) dxi/dt, d2xi'/dt'^2 = d2xi/dt^2 (eq. 10, gravity fixed).
+_scaled = _Kp * (alpha * _xs) ** sp.Rational(3, 2) \
+    + sp.Rational(3, 2) * _Ap * _Kp * sp.sqrt(alpha * _xs) * sp.sqrt(alpha) * _vs
+_orig = _K * _xs ** sp.Rational(3, 2) + sp.Rational(3, 2) * A * _K * sp.sqrt(_xs) * _vs
+_diff = sp.expand(_scaled - _orig)
+#: Solution of eq. (13): {K_p: alpha^(-3/2) K, A_p: sqrt(alpha) A}.
+scaling_solution = sp.solve(
+    [_diff.coeff(_vs, 0), sp.expand(_diff.coeff(_vs, 1))], [_Kp, _Ap], dict=True
+)[0]
+kappa_over_m_factor = sp.simplify(scaling_solution[_Kp] / _K)
+A_factor = sp.simplify(scaling_solution[_Ap] / A)
+# eq. (14): kappa/m_eff = E R^{-5/2} (..) with R -> alpha R; solve for E'/E.
+_Ep = sp.Symbol("E_p", positive=True)
+_kom = _k_over_m.subs(_E, _Ep).subs({R_i: alpha * R_i, R_j: alpha * R_j}, simultaneous=True)
+(_Ep_sol,) = sp.solve(sp.Eq(_kom, kappa_over_m_factor * _k_over_m), _Ep)
+#: (Y/(rho(1-nu^2)))' / (Y/(rho(1-nu^2))) = alpha, eq. (15).
+elastic_constant_factor = sp.simplify(_Ep_sol / _E)
+#: Y'/Y at fixed density and Poisson ratio.
+Y_factor = elastic_constant_factor
+# eqs. (16)-(18): F_t'/m' = F_t/m with F_n'/m' = F_n/m and F_t = mu F_n.
+_mup = sp.Symbol("mu_p", positive=True)
+_m, _Fn = sp.symbols("m_s F_s", positive=True)
+_Mfac = alpha**3  # masses at fixed density
+(_mu_sol,) = sp.solve(sp.Eq(_mup * (_Mfac * _Fn) / (_Mfac * _m), mu * _Fn / _m), _mup)
+mu_factor = sp.simplify(_mu_sol / mu)
+# viscous branch of the friction law, F_t = gamma_t v_t, with v' = sqrt(alpha) v.
+_gp = sp.Symbol("gamma_p", positive=True)
+(_g_sol,) = sp.solve(sp.Eq(_gp * sp.sqrt(alpha) * v_t / (_Mfac * _m), gamma_t * v_t / _m), _gp)
+#: gamma_t'/gamma_t = alpha^(5/2).
+gamma_t_factor = sp.simplify(_g_sol / gamma_t)
+
+# --- naive scaling --------------------------------------------------------------
+# lengths by alpha, same material, impact speed by sqrt(alpha): b'/b = alpha^p.
+_b_sub = b_expr.subs({kappa: _kappa_pair, m_eff: _m_pair})
+_b_naive = _b_sub.subs({R_i: alpha * R_i, R_j: alpha * R_j, g: sp.sqrt(alpha) * g},
+                       simultaneous=True)
+#: Exponent p of b'/b = alpha^p under naive scaling: -9/10.
+naive_b_exponent = sp.simplify(sp.log(sp.simplify(_b_naive / _b_sub)) / sp.log(alpha))
+naive_b_exponent = sp.nsimplify(sp.expand_log(naive_b_exponent, force=True))
+
+
+def similarity_exponent(length: int | sp.Rational, time=0, mass=0) -> sp.Expr:
+    """Exponent p such that a quantity of dimension L^a T^b M^c scales as alpha^p.
+
+    Lengths scale as alpha; time follows from eq. (10) (gravity fixed):
+    ``d^2(alpha x)/dt'^2 = d^2x/dt^2`` gives t' = sqrt(alpha) t; masses follow
+    from fixed density, ``M L^-3`` invariant. Hence p = a + b/2 + 3c.
+    """
+    tp = sp.Symbol("tp", positive=True)
+    (t_fac,) = sp.solve(sp.Eq(alpha / tp**2, 1), tp)  # eq. (10)
+    (m_fac,) = sp.solve(sp.Eq(sp.Symbol("mp", positive=True) / alpha**3, 1),
+                        sp.Symbol("mp", positive=True))
+    factor = alpha**length * t_fac**time * m_fac**mass
+    return sp.nsimplify(sp.expand_log(sp.log(factor), force=True) / sp.log(alpha))
+
+
+# --- code generation --------------------------------------------------------------
+class _Printer(PythonCodePrinter):
+    """Plain arithmetic only (``x**(3/2)``), so that one function serves
+    Python floats, NumPy, JAX and numba alike."""
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.as_base_exp()
+        if exp.is_Rational and not exp.is_Integer:
+            return f"{self.parenthesize(base, 100)}**({exp.p}/{exp.q})"
+        if exp == -1:
+            return f"1/{self.parenthesize(base, 100)}"
+        return super()._print_Pow(expr, rational=rational)
+
+    def _print_Pi(self, expr):
+        return "3.141592653589793"
+
+
+def _generated_functions() -> list[tuple[str, tuple, sp.Expr, str]]:
+    """(name, arguments, expression, docstring) of every generated function."""
+    return [
+        ("sphere_mass", (rho, R_i), sphere_mass_expr, "Mass (4/3) pi rho R^3 [kg]."),
+        ("effective_radius", (R_i, R_j), R_eff_expr, "R_i R_j/(R_i+R_j) [m]."),
+        ("effective_mass", (m_i, m_j), m_eff_expr, "m_i m_j/(m_i+m_j) [kg]."),
+        ("hertz_kappa", (Y_i, nu_i, Y_j, nu_j, R_eff), kappa_expr,
+         "Hertz prefactor kappa [N/m^(3/2)], eq. (2), for two materials."),
+        ("xi0", (m_eff, kappa, g), xi0, "Characteristic compression xi_0 [m], eq. (7)."),
+        ("tau0", (m_eff, kappa, g), tau0, "Characteristic time tau_0 [s], eq. (7)."),
+        ("damping_b", (A, kappa, m_eff, g), b_expr,
+         "Dimensionless damping b of eq. (6) (A [s], kappa, m_eff [kg], g [m/s])."),
+        ("radius_F", (R_i, R_j), radius_function, "Radius function F(R_i, R_j), eq. (9)."),
+        ("normal_force", (xi, xi_dot, kappa, A), normal_force_expr,
+         "Viscoelastic normal force [N], eqs. (2)-(3), not yet clipped at zero."),
+        ("normal_force_clipped", (xi, xi_dot, kappa, A), normal_force_clipped_expr,
+         "Viscoelastic normal force [N] clipped at zero (never attractive)."),
+        ("tangential_force", (v_t, gamma_t, mu, F_n), tangential_force_expr,
+         "Regularised Coulomb force [N]: -sign(v_t) min(gamma_t |v_t|, mu F_n)."),
+        ("hertz_energy", (xi, kappa), hertz_energy_expr, "Elastic energy (2/5) kappa xi^(5/2) [J]."),
+        ("dimensionless_force", (x, v, b), dimensionless_force_expr,
+         "Total normal force of eq. (6) in units of m_eff xi_0/tau_0^2 (not clipped)."),
+        ("dimensionless_rhs", (x, v, b), dimensionless_rhs_expr, "x'' of eq. (6)."),
+    ]
+
+
+def generate_source() -> str:
+    """Python source of ``collide/_generated.py`` (plain arithmetic functions)."""
+    printer = _Printer({"fully_qualified_modules": False})
+    lines = [
+        '"""Generated by ``python -m collide.symbolic`` from collide/symbolic.py: do not edit.',
+        "",
+        "Plain arithmetic, usable on floats, NumPy and JAX arrays and inside numba kernels.",
+        '"""',
+        "",
+        "from math import copysign",
+        "",
+    ]
+    for name, args, expr, doc in _generated_functions():
+        arglist = ", ".join(str(a) for a in args)
+        lines += ["", f"def {name}({arglist}):", f'    """{doc}"""',
+                  f"    return {printer.doprint(expr)}", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover - regenerates the numeric module
+    from pathlib import Path
+
+    path = Path(__file__).with_name("_generated.py")
+    path.write_text(generate_source())
+    print(f"wrote {path}")
