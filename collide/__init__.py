@@ -17,6 +17,26 @@ from .scaling import Analogue, System, find_analogue, naive_scale, scale  # noqa
 
 __version__ = "0.1.0"
 
+# Solvers load on first use (jax tracing, numba): ``collide.restitution`` etc.
+_LAZY = {
+    "restitution": "collision", "collision": "collision", "damping_parameter": "collision",
+    "restitution_for": "collision", "restitution_vs_alpha": "collision",
+    "CollisionResult": "collision",
+    "chute_scene": "dem", "suggest_timestep": "dem", "Scene": "dem",
+}
+
+
+def __getattr__(name):
+    import importlib
+
+    if name in _LAZY:
+        module = importlib.import_module(f".{_LAZY[name]}", __name__)
+        return getattr(module, name)
+    if name in ("dem", "export", "collision", "contact"):
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'collide' has no attribute {name!r}")
+
+
 __all__ = [
     # derivations
     "symbolic",
@@ -24,4 +44,9 @@ __all__ = [
     "Material", "Pair", "MATERIALS", "material", "pair",
     # similarity
     "System", "scale", "naive_scale", "find_analogue", "Analogue",
+    # restitution (collide.collision)
+    "restitution", "collision", "damping_parameter", "restitution_for", "restitution_vs_alpha",
+    "CollisionResult",
+    # DEM (collide.dem)
+    "chute_scene", "suggest_timestep", "Scene",
 ]
