@@ -18,8 +18,9 @@ from .scaling import Analogue, System, find_analogue, naive_scale, scale  # noqa
 __version__ = "0.1.0"
 
 # Solvers load on first use (jax tracing, numba): ``collide.restitution`` etc.
+# ``collide.collision`` is the module; its function is ``collide.collision.collision``.
 _LAZY = {
-    "restitution": "collision", "collision": "collision", "damping_parameter": "collision",
+    "restitution": "collision", "damping_parameter": "collision",
     "restitution_for": "collision", "restitution_vs_alpha": "collision",
     "CollisionResult": "collision",
     "chute_scene": "dem", "suggest_timestep": "dem", "Scene": "dem",
@@ -45,7 +46,7 @@ __all__ = [
     # similarity
     "System", "scale", "naive_scale", "find_analogue", "Analogue",
     # restitution (collide.collision)
-    "restitution", "collision", "damping_parameter", "restitution_for", "restitution_vs_alpha",
+    "restitution", "damping_parameter", "restitution_for", "restitution_vs_alpha",
     "CollisionResult",
     # DEM (collide.dem)
     "chute_scene", "suggest_timestep", "Scene",
