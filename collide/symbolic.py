@@ -253,3 +253,63 @@ if __name__ == "__main__":  # pragma: no cover - regenerates the numeric module
     path = Path(__file__).with_name("_generated.py")
     path.write_text(generate_source())
     print(f"wrote {path}")
+
+
+# === appended for issue 3 (collide/collision.py): regularised eq. (6) and c1 =========
+# Substituting x = y^2 and dt = 2 y dsigma into eq. (6) removes the square roots:
+# dy/dsigma = x', dx'/dsigma = 2 y x'', dtau/dsigma = 2 y, a polynomial (analytic)
+# system, so the sqrt(x) start and the x -> 0 end are ordinary points.
+sigma = sp.Symbol("sigma", real=True)
+y_reg = sp.Symbol("y", positive=True)  # y = sqrt(x) on the contact (x > 0)
+
+
+def _regularise(expr):
+    return sp.expand(sp.powsimp(expr.subs(x, y_reg**2), force=True))
+
+
+#: Right-hand side (dy, dv, dtau)/dsigma of eq. (6) in sigma-time, x = y^2:
+#: (v, -2 y^2 (b v + (5/4) y^2), 2 y).
+regularised_rhs_exprs = (
+    v,
+    sp.expand(2 * y_reg * _regularise(dimensionless_rhs_expr)),
+    2 * y_reg,
+)
+#: Dimensionless normal force of eq. (6) divided by sqrt(x) = y: b v + (5/4) y^2.
+#: It has the sign of the force, and crosses zero (simply) where the force does.
+regularised_force_expr = sp.expand(_regularise(dimensionless_force_expr) / y_reg)
+
+# Energy of eq. (6): v^2/2 + U(x) with U' = (5/4) x^{3/2}; dE/dtau = -b sqrt(x) v^2.
+elastic_potential_expr = sp.integrate(elastic_coefficient * x ** sp.Rational(3, 2), (x, 0, x))
+_xp = sp.Symbol("x_p", positive=True)
+_v_elastic = sp.sqrt(1 - 2 * elastic_potential_expr.subs(x, _xp))  # b = 0, E = 1/2
+_ut = sp.Symbol("u_t", positive=True)  # u = x^(5/2): the energy balance is linear in u
+(_ut_sol,) = sp.solve(sp.Eq(_v_elastic.subs(_xp, _ut ** sp.Rational(2, 5)) ** 2, 0), _ut)
+_x_turn = sp.simplify(_ut_sol ** sp.Rational(2, 5))  # maximal compression, 1
+
+
+def _beta_integral(integrand, var, upper):
+    """integral_0^upper integrand dvar for integrand = c var^a (1 - var^k)^p, as a Beta function."""
+    _u = sp.Symbol("u", positive=True)
+    k = sp.Rational(5, 2)
+    sub = sp.powsimp(sp.expand_power_base(
+        (integrand.subs(var, _u ** (1 / k)) * sp.diff(_u ** (1 / k), _u)), force=True), force=True)
+    assert upper == 1
+    coeff, rest = sub.as_independent(_u)
+    powers = sp.Mul.make_args(rest)
+    a = sum((f.as_base_exp()[1] for f in powers if f.as_base_exp()[0] == _u), sp.Integer(0))
+    q = sum((f.as_base_exp()[1] for f in powers if f.as_base_exp()[0] == 1 - _u), sp.Integer(0))
+    return coeff * sp.beta(a + 1, q + 1)
+
+
+#: Elastic collision duration tau_c(b=0) = 2 int_0^1 dx / v = (4/5) B(2/5, 1/2) = 2.9432...
+elastic_duration = 2 * _beta_integral(1 / _v_elastic, _xp, _x_turn)
+#: c1 of e = 1 - c1 b + O(b^2): e^2 = 1 - 2 Delta E with Delta E = b int sqrt(x) v^2 dtau
+#: over the elastic collision, = 2 b int_0^1 sqrt(x) v dx: c1 = (4/5) B(3/5, 3/2) = 1.00891...
+restitution_c1 = 2 * _beta_integral(sp.sqrt(_xp) * _v_elastic, _xp, _x_turn)
+#: Dissipated power of eq. (6): -dE/dtau with E = v^2/2 + U(x): b sqrt(x) v^2.
+dissipation_expr = sp.simplify(-v * (dimensionless_rhs_expr
+                                     + sp.diff(elastic_potential_expr, x)))
+#: The same per unit b and per unit sigma (x = y^2, dtau = 2 y dsigma): 2 y^2 v^2.
+regularised_dissipation_expr = sp.expand(2 * y_reg * _regularise(dissipation_expr) / b)
+#: 2 U(x) at x = y^2: y^5 (with e^2 = 1 - 2 b D - 2 U(x_end), D = int 2 y^2 v^2 dsigma).
+regularised_twice_potential_expr = sp.expand(2 * _regularise(elastic_potential_expr))

@@ -1,0 +1,61 @@
+"""``collide chute``: run the paper's chute, original or scaled, into a resumable folder."""
+
+from __future__ import annotations
+
+from . import print_json
+
+
+def register(sub):
+    p = sub.add_parser("chute", help="run the inclined-plane flow of the paper (2D DEM)")
+    p.add_argument("--alpha", type=float, default=1.0,
+                   help="length scale factor alpha > 0 (default 1: the original system)")
+    p.add_argument("--naive", action="store_true",
+                   help="scale lengths only and keep the material (incorrect scaling)")
+    p.add_argument("--particles", type=int, default=1000, help="mobile spheres (default 1000)")
+    p.add_argument("--duration", type=float, default=20.0,
+                   help="simulated time of the ORIGINAL system [s] (default 20); the scaled "
+                        "run lasts sqrt(alpha) times as long")
+    p.add_argument("--seed", type=int, default=0, help="seed of the initial scene")
+    p.add_argument("--out", default=None,
+                   help="results folder (default runs/chute_a<alpha>[_naive]_n<N>); "
+                        "a folder with a checkpoint resumes")
+    p.add_argument("--force", action="store_true", help="run even if dt > tau_c/20")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    import math
+
+    from .. import _validate as check
+    from ..dem import chute_scene, run as run_scene, summary
+    from ..scaling import naive_scale, scale
+
+    alpha = check.positive("alpha", args.alpha)
+    duration = check.positive("duration", args.duration)
+    base = chute_scene(n_particles=args.particles, seed=args.seed, duration=duration)
+    scene = base if alpha == 1.0 else (naive_scale if args.naive else scale)(base, alpha)
+    # dt = None: suggest_timestep on the scaled scene (safe for naive scaling too)
+    scene = scene.replace(dt=None, name=f"chute alpha={alpha:g}{' naive' if args.naive else ''}")
+    out = args.out or f"runs/chute_a{alpha:g}{'_naive' if args.naive else ''}_n{args.particles}"
+    result = run_scene(scene, out=out, force=args.force, progress=not args.no_progress)
+    info = summary(result)
+    info.update(alpha=alpha, naive=bool(args.naive), time_factor=math.sqrt(alpha),
+                original_duration=duration)
+    if args.json:
+        print_json(info)
+        return 0
+    st = info["steady_state"]
+    print(f"{scene.name}: {scene.n} spheres, {scene.n_base} base spheres, dt = {result.dt:.3e} s")
+    print(f"  t = {info['time']:.4g} s ({info['steps']} steps"
+          + (f", resumed from t = {info['resumed_from']:.4g} s" if info["resumed_from"] else "")
+          + f"), {info['particle_steps_per_second']:.3g} particle-steps/s")
+    print(f"  kinetic energy {info['final_kinetic_energy']:.4g} J, granular temperature "
+          f"{info['final_temperature']:.4g} m^2/s^2, mean v_x {info['final_mean_vx']:.4g} m/s")
+    if st is not None:
+        print(f"  steady state over the last {st['window']:.3g} s: "
+              f"{'yes' if st['steady'] else 'no'} (kinetic-energy trend {st['trend']:.3g} J, "
+              f"noise {st['noise']:.3g} J)")
+    print(f"  results in {out}")
+    return 0

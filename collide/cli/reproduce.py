@@ -1,0 +1,102 @@
+"""``collide reproduce``: regenerate every figure and table of the paper.
+
+Runs the scripts of ``paper_figures/`` (one per artifact) in-process, in order,
+into ``paper_figures/out/`` (or ``--out``). ``--quick`` runs each at small size
+(a few minutes); the default size is sized for about half an hour on 2 cores;
+``--full`` is the paper's size. DEM runs resume from their results folders, so a
+rerun only recomputes what is missing. The scripts live in the repository, not
+in the installed package: run from a clone (``pip install -e .``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import sys
+import time
+from pathlib import Path
+
+#: the scripts, in the order they run (cheap first; fig2 before fig1, which reuses its run)
+SCRIPTS = ["table1_materials", "table2_scaling", "plexiglass_example", "restitution_vs_alpha",
+           "work_precision", "fig2_density_profile", "fig1_snapshot"]
+
+
+def figures_dir() -> Path:
+    """``paper_figures/`` of the clone collide is installed from."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        cand = parent / "paper_figures"
+        if (cand / "_common.py").is_file():
+            return cand
+    raise ValueError("paper_figures/ is not found: `collide reproduce` needs a clone of the "
+                     "repository installed with `pip install -e .`")
+
+
+def load(name: str, directory: Path | None = None):
+    """Import ``paper_figures/<name>.py`` as a module."""
+    directory = figures_dir() if directory is None else directory
+    path = directory / f"{name}.py"
+    if not path.is_file():
+        raise ValueError(f"script = {name!r} is unknown: no {path}")
+    if str(directory) not in sys.path:
+        sys.path.insert(0, str(directory))
+    spec = importlib.util.spec_from_file_location(f"paper_figures_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True) -> dict:
+    """Run the scripts ``names`` (all by default); returns ``{name: seconds}``."""
+    from tqdm.auto import tqdm
+
+    if quick and full:
+        raise ValueError("quick and full are exclusive: pick one size")
+    names = list(SCRIPTS) if not names else list(names)
+    unknown = [n for n in names if n not in SCRIPTS]
+    if unknown:
+        raise ValueError(f"script = {unknown[0]!r} is unknown: must be one of {SCRIPTS}")
+    directory = figures_dir()
+    times = {}
+    bar = tqdm(names, desc="reproduce", unit="script", disable=not progress)
+    for name in bar:
+        bar.set_postfix_str(name)
+        module = load(name, directory)
+        kwargs = {"out_dir": out_dir, "quick": quick}
+        if "full" in inspect.signature(module.main).parameters:
+            kwargs["full"] = full
+        elif full:
+            pass  # size-independent script
+        t0 = time.perf_counter()
+        module.main(**kwargs)
+        times[name] = time.perf_counter() - t0
+        tqdm.write(f"[reproduce] {name}: {times[name]:.1f} s")
+    return times
+
+
+def register(sub):
+    p = sub.add_parser("reproduce", help="regenerate every figure and table of the paper",
+                       description=__doc__.split("\n\n")[1])
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="small size, a few minutes")
+    size.add_argument("--full", action="store_true",
+                      help="the paper's size (1000 particles, long runs: hours on 2 cores)")
+    p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
+    p.add_argument("--only", default=None,
+                   help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
+    p.add_argument("--list", action="store_true", help="list the scripts and exit")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    if args.list:
+        for name in SCRIPTS:
+            print(name)
+        return 0
+    names = None if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
+    t0 = time.perf_counter()
+    times = reproduce(names, out_dir=args.out, quick=args.quick, full=args.full)
+    total = time.perf_counter() - t0
+    size = "quick" if args.quick else ("full" if args.full else "default")
+    print(f"collide reproduce ({size}): {len(times)} scripts in {total:.0f} s")
+    return 0

@@ -1,0 +1,303 @@
+"""Observables of a chute flow, on plain arrays, on frames and on results folders.
+
+Every function here takes plain NumPy arrays (positions, velocities, radii,
+the base level and the period), so runs read back from LAMMPS dumps go
+through the same code as ours. Heights are measured perpendicular to the
+plane, from ``base_level`` (the centre line of the rough base, 0 for
+:func:`collide.dem.chute_scene`).
+
+The 2D solid fraction of a horizontal strip is the area of the spheres'
+central cross-sections (discs of radius R in the plane of motion) inside it,
+divided by the strip's area ``length * bin_width``: the density profile of
+Fig. 2 of Pöschel, Salueña & Schwager (2001). It is computed exactly (disc
+segment areas), not by counting centres, so it is smooth at bins of a small
+fraction of a diameter.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import _validate as check
+
+__all__ = ["Frames", "Profiles", "SteadyState", "disc_area_below", "density_profile",
+           "velocity_profile", "kinetic_energy", "granular_temperature", "time_averaged_profiles",
+           "steady_state", "load_frames", "load_series", "load_scene", "bin_edges"]
+
+
+@dataclass(frozen=True, eq=False)
+class Frames:
+    """Snapshots of the mobile spheres.
+
+    Attributes
+    ----------
+    times : ndarray, shape (k,)
+        [s].
+    positions, velocities : ndarray, shape (k, n, 2)
+        [m], [m/s]; x wrapped into [0, length).
+    spins : ndarray, shape (k, n)
+        [1/s].
+    radii, masses : ndarray, shape (n,)
+        [m], [kg].
+    length : float
+        Period in x [m].
+    base_level : float
+        Height of the base's centre line [m].
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    spins: np.ndarray
+    radii: np.ndarray
+    masses: np.ndarray
+    length: float
+    base_level: float = 0.0
+
+    def window(self, t_min: float | None = None, t_max: float | None = None) -> "Frames":
+        """The frames with t_min <= t <= t_max."""
+        lo = -np.inf if t_min is None else t_min
+        hi = np.inf if t_max is None else t_max
+        k = (self.times >= lo) & (self.times <= hi)
+        return Frames(self.times[k], self.positions[k], self.velocities[k], self.spins[k],
+                      self.radii, self.masses, self.length, self.base_level)
+
+
+@dataclass(frozen=True, eq=False)
+class Profiles:
+    """Time-averaged profiles against height above the base.
+
+    Attributes
+    ----------
+    height : ndarray, shape (b,)
+        Bin centres above the base [m].
+    solid_fraction : ndarray, shape (b,)
+        2D solid fraction of each strip.
+    velocity : ndarray, shape (b, 2)
+        Mass-weighted mean velocity of the spheres whose centres lie in the bin [m/s]
+        (NaN where a bin held no centre).
+    temperature : ndarray, shape (b,)
+        Granular temperature per degree of freedom, <|v - u|^2>/2 [m^2/s^2].
+    n_frames : int
+        Frames averaged.
+    """
+
+    height: np.ndarray
+    solid_fraction: np.ndarray
+    velocity: np.ndarray
+    temperature: np.ndarray
+    n_frames: int
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Outcome of :func:`steady_state`.
+
+    ``steady`` is True when the change of the linear fit over the window,
+    ``|slope| * window``, is within ``tolerance`` times the standard deviation
+    of the residuals (the noise).
+    """
+
+    steady: bool
+    slope: float  #: [unit of the value / s]
+    trend: float  #: slope * window
+    noise: float  #: standard deviation of the residuals
+    mean: float
+    window: float  #: [s]
+    n_samples: int
+
+    def as_dict(self) -> dict:
+        return dict(steady=bool(self.steady), slope=self.slope, trend=self.trend,
+                    noise=self.noise, mean=self.mean, window=self.window,
+                    n_samples=self.n_samples)
+
+
+# --- profiles on plain arrays ------------------------------------------------------------
+def disc_area_below(y, centre, radius):
+    """Area of a disc (centre height ``centre``, radius) below the line at height ``y``.
+
+    ``R^2 (u sqrt(1 - u^2) + arcsin u + pi/2)`` with ``u = (y - centre)/R`` clipped to [-1, 1].
+    Broadcasts.
+    """
+    u = np.clip((np.asarray(y, dtype=np.float64) - centre) / radius, -1.0, 1.0)
+    return radius**2 * (u * np.sqrt(1.0 - u * u) + np.arcsin(u) + 0.5 * np.pi)
+
+
+def bin_edges(bin_width: float, height: float) -> np.ndarray:
+    """Edges 0, w, 2w, ... covering [0, height] [m]."""
+    w = check.positive("bin_width", bin_width)
+    h = check.positive("height", height)
+    return np.arange(int(np.ceil(h / w)) + 1) * w
+
+
+def density_profile(positions, radii, length, base_level=0.0, *, bin_width, height):
+    """Solid fraction against height above the base (one snapshot).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 2)
+        Centres [m] (only y is used).
+    radii : array_like, shape (n,)
+        [m].
+    length : float
+        Period of the plane [m] (the strip length).
+    base_level : float
+        Height of the base's centre line [m].
+    bin_width : float
+        Strip height [m], e.g. a tenth of a mean diameter.
+    height : float
+        Top of the profile above the base [m].
+
+    Returns
+    -------
+    z, phi : ndarray, shape (b,)
+        Bin centres above the base [m] and 2D solid fraction.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    r = check.positive("radii", np.asarray(radii, dtype=np.float64))
+    length = check.positive("length", length)
+    edges = bin_edges(bin_width, height)
+    y = pos[:, 1] - base_level
+    below = disc_area_below(edges[:, None], y[None, :], r[None, :]).sum(axis=1)
+    phi = np.diff(below) / (length * np.diff(edges))
+    return 0.5 * (edges[1:] + edges[:-1]), phi
+
+
+def velocity_profile(positions, velocities, masses, base_level=0.0, *, bin_width, height):
+    """Mass-weighted mean velocity and granular temperature in strips (one snapshot).
+
+    Returns ``z`` (b,), ``mass`` (b,) [kg], ``momentum`` (b, 2) [kg m/s] and
+    ``twice_kinetic`` (b,) [J*2], the sums from which :func:`time_averaged_profiles`
+    forms means; use :func:`granular_temperature` for one snapshot.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    vel = np.asarray(velocities, dtype=np.float64)
+    m = np.asarray(masses, dtype=np.float64)
+    edges = bin_edges(bin_width, height)
+    k = np.floor((pos[:, 1] - base_level) / bin_width).astype(np.int64)
+    ok = (k >= 0) & (k < edges.size - 1)
+    nb = edges.size - 1
+    mass = np.bincount(k[ok], m[ok], nb)
+    mom = np.stack([np.bincount(k[ok], (m * vel[:, c])[ok], nb) for c in range(2)], axis=1)
+    two_ke = np.bincount(k[ok], (m * np.sum(vel**2, axis=1))[ok], nb)
+    return 0.5 * (edges[1:] + edges[:-1]), mass, mom, two_ke
+
+
+def kinetic_energy(velocities, masses, spins=None, radii=None) -> float:
+    """Translational (+ rotational, with spins and radii, I = 2/5 m R^2) kinetic energy [J]."""
+    v = np.asarray(velocities, dtype=np.float64)
+    m = np.asarray(masses, dtype=np.float64)
+    ke = 0.5 * float(np.sum(m * np.sum(v * v, axis=-1)))
+    if spins is not None:
+        ke += 0.5 * float(np.sum(0.4 * m * np.asarray(radii) ** 2 * np.asarray(spins) ** 2))
+    return ke
+
+
+def granular_temperature(positions, velocities, masses, base_level=0.0, *, bin_width):
+    """Granular temperature per degree of freedom [m^2/s^2] of one snapshot.
+
+    Fluctuations are taken about the mass-weighted mean velocity of the
+    sphere's strip (so the shear profile is not counted as temperature):
+    ``T = sum m |v - u(y)|^2 / (2 sum m)``.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    height = max(float(np.max(pos[:, 1]) - base_level), 0.0) + 2 * bin_width
+    _, mass, mom, two_ke = velocity_profile(pos, velocities, masses, base_level,
+                                            bin_width=bin_width, height=height)
+    full = mass > 0
+    fluct = two_ke[full] - np.sum(mom[full] ** 2, axis=1) / mass[full]
+    return float(fluct.sum() / (2.0 * mass.sum()))
+
+
+def time_averaged_profiles(frames: Frames, *, bin_width: float, height: float,
+                           t_min: float | None = None, t_max: float | None = None) -> Profiles:
+    """Density, velocity and temperature profiles averaged over the frames in a window.
+
+    The velocity is the ratio of the summed momentum to the summed mass in
+    each strip; the temperature is the time-averaged fluctuation about it.
+    """
+    fr = frames.window(t_min, t_max)
+    if fr.times.size == 0:
+        raise ValueError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: the window holds no "
+                         f"frame (frames span {frames.times.min():g} .. {frames.times.max():g} s)"
+                         if frames.times.size else "frames is empty")
+    phi = mass = mom = two_ke = 0.0
+    for k in range(fr.times.size):
+        z, p = density_profile(fr.positions[k], fr.radii, fr.length, fr.base_level,
+                               bin_width=bin_width, height=height)
+        _, ms, mo, tk = velocity_profile(fr.positions[k], fr.velocities[k], fr.masses,
+                                         fr.base_level, bin_width=bin_width, height=height)
+        phi, mass, mom, two_ke = phi + p, mass + ms, mom + mo, two_ke + tk
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = mom / mass[:, None]
+        temp = (two_ke - np.sum(mom**2, axis=1) / mass) / (2.0 * mass)
+    return Profiles(height=z, solid_fraction=phi / fr.times.size, velocity=u, temperature=temp,
+                    n_frames=int(fr.times.size))
+
+
+def steady_state(times, values, window: float, tolerance: float = 2.0) -> SteadyState:
+    """Is ``values`` (e.g. the kinetic energy) steady over the last ``window`` seconds?
+
+    A least-squares line is fitted to the samples with t >= t_end - window;
+    steady when ``|slope| * window <= tolerance * noise`` (noise: standard
+    deviation of the residuals), i.e. the trend is within the noise.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    y = np.asarray(values, dtype=np.float64)
+    window = check.positive("window", window)
+    k = t >= t[-1] - window
+    if k.sum() < 3:
+        raise ValueError(f"window = {window!r} is invalid: holds {int(k.sum())} samples, "
+                         "must hold >= 3")
+    tt, yy = t[k], y[k]
+    slope, icpt = np.polyfit(tt - tt.mean(), yy, 1)
+    resid = yy - (slope * (tt - tt.mean()) + icpt)
+    noise = float(np.std(resid, ddof=2)) if tt.size > 2 else 0.0
+    span = float(tt[-1] - tt[0])
+    trend = float(slope * span)
+    return SteadyState(steady=bool(abs(trend) <= tolerance * noise), slope=float(slope),
+                       trend=trend, noise=noise, mean=float(yy.mean()), window=span,
+                       n_samples=int(tt.size))
+
+
+# --- results folders --------------------------------------------------------------------------
+def load_scene(folder):
+    """The :class:`~collide.dem.Scene` stored in a results folder."""
+    from .scene import scene_from_dict
+
+    data = json.loads((Path(folder) / "scene.json").read_text())
+    return scene_from_dict(data["scene"])
+
+
+def load_series(folder) -> dict:
+    """The time series of a results folder: ``{name: ndarray}`` (``t`` [s], energies [J], ...)."""
+    with np.load(Path(folder) / "series.npz") as f:
+        return {k: f[k] for k in f.files}
+
+
+def load_frames(folder, t_min: float | None = None, t_max: float | None = None) -> Frames:
+    """The frames of a results folder with t_min <= t <= t_max, in time order."""
+    from .. import contact
+
+    folder = Path(folder)
+    scene = load_scene(folder)
+    parts = []
+    for path in sorted((folder / "frames").glob("frames_*.npz")):
+        with np.load(path) as f:
+            t = f["times"]
+            if t.size and (t_max is None or t[0] <= t_max) and (t_min is None or t[-1] >= t_min):
+                parts.append({k: f[k] for k in f.files})
+    n = scene.n
+    if parts:
+        cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    else:
+        cat = dict(times=np.zeros(0), positions=np.zeros((0, n, 2)),
+                   velocities=np.zeros((0, n, 2)), spins=np.zeros((0, n)))
+    fr = Frames(cat["times"], cat["positions"], cat["velocities"], cat["spins"], scene.radii,
+                contact.sphere_mass(scene.material.rho, scene.radii), scene.length,
+                scene.base_level)
+    return fr.window(t_min, t_max)

@@ -1,0 +1,213 @@
+"""Export a :class:`collide.dem.Scene` (scaled or not) as a LAMMPS run.
+
+The deck reproduces our 2D chute of spheres (Pöschel, Salueña & Schwager 2001):
+
+- ``dimension 2``, ``fix enforce2d``; spheres of mass (4/3) pi rho R^3 and inertia
+  (2/5) m R^2 (``atom_style sphere``, ``fix nve/sphere``: velocity Verlet);
+- x along the plane, periodic with the scene's ``length``; y up from it
+  (``boundary p m p``); gravity ``G (sin theta, -cos theta)`` (``fix gravity ... vector``);
+- the rough base as frozen spheres (``fix freeze``, not integrated; base-base pairs
+  excluded from the neighbour list); LAMMPS then uses m_eff = m of the free sphere;
+- ``pair_style granular`` with ``hertz/material Y eta_n0 nu damping viscoelastic
+  tangential linear_nohistory x_gamma mu limit_damping`` (:mod:`collide.export.deck`);
+  eta_n0 per pair of size classes (:mod:`collide.export.classes`);
+- SI units; a dump of the free spheres at every output time of the scene.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import _generated as gen
+from .. import _validate as check
+from .classes import SizeClasses, damping_table, size_classes
+from .deck import HEADER, fmt, pair_coeff_lines, tangential_factor, weight_overlap, write_data
+
+__all__ = ["lammps", "LammpsExport", "DECK", "DATA", "DUMP", "timestep_for"]
+
+DECK, DATA, DUMP, META = "in.lammps", "data.lammps", "traj.lammpstrj", "export.json"
+
+
+@dataclass(frozen=True)
+class LammpsExport:
+    """What :func:`lammps` wrote and the numbers a user should know about it."""
+
+    folder: Path
+    classes: SizeClasses  #: the size classes (atom types 1..K; the base is type K+1)
+    a_error: float  #: worst |A_eff/A - 1| of any contact (free-free or free-base)
+    x_gamma: float  #: linear_nohistory factor; LAMMPS's gamma_t equals ours at ``tangential_overlap``
+    tangential_overlap: float  #: delta_ref [m]
+    dt: float  #: time step [s] (divides the output interval)
+    n_steps: int
+    output_every: int  #: steps between dumps
+
+    @property
+    def deck(self) -> Path:
+        return self.folder / DECK
+
+    @property
+    def dump(self) -> Path:
+        return self.folder / DUMP
+
+    @property
+    def n_classes(self) -> int:
+        return self.classes.n_classes
+
+
+def timestep_for(scene) -> float:
+    """The scene's step: ``scene.dt``, else :func:`collide.dem.suggest_timestep`.
+
+    Without the DEM package (not yet importable), tau_c/50 of the stiffest pair at
+    ``scene.impact_speed``, with tau_c = 2.94 (m_eff/kappa)^(2/5) g^(-1/5) the elastic
+    Hertz duration.
+    """
+    if scene.dt is not None:
+        return float(scene.dt)
+    try:
+        from ..dem.simulate import suggest_timestep
+    except ImportError:
+        suggest_timestep = None
+    if suggest_timestep is not None:
+        return float(suggest_timestep(scene))
+    r = float(np.min(scene.radii))
+    mat = scene.material
+    kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r / 2)
+    m_eff = gen.effective_mass(*(2 * [gen.sphere_mass(mat.rho, r)]))
+    tau_c = 2.94 * (m_eff / kappa) ** 0.4 * scene.impact_speed ** -0.2
+    return tau_c / 50.0
+
+
+def _tangential(scene, mat):
+    """x_gamma and delta_ref: our gamma_t matched at the overlap of a mean sphere
+    resting on another under its own weight, delta_w = (m G / kappa)^(2/3)."""
+    if not scene.friction or scene.mu == 0.0:
+        return 0.0, 0.0
+    r = float(np.mean(scene.radii))
+    kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r / 2)
+    weight = gen.sphere_mass(mat.rho, r) * (scene.gravity if scene.gravity > 0 else 9.81)
+    delta = weight_overlap(kappa, weight)
+    A = mat.A if (scene.damping and mat.A) else 0.0
+    return tangential_factor(scene.gamma_t, A, mat.reduced_modulus, r / 2, delta), delta
+
+
+def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = None,
+           duration: float | None = None, dt: float | None = None) -> LammpsExport:
+    """Write ``scene`` as a LAMMPS input deck and data file in ``folder``.
+
+    Parameters
+    ----------
+    scene : collide.dem.Scene
+        Any scene, e.g. ``chute_scene()``, ``scale(chute_scene(), 1/16)``, or ``naive_scale(...)``.
+    folder : path
+        Created if missing; receives ``in.lammps``, ``data.lammps``, ``scene.json`` and
+        ``export.json``; the run writes ``traj.lammpstrj`` and ``log.lammps`` there.
+    tolerance : float
+        Bound on the error of the effective A from binning the masses into atom types,
+        in (0, 1); default 1 % (:func:`collide.export.classes.size_classes`).
+    n_classes : int, optional
+        Fix the number of size classes instead (the error is then reported).
+    duration : float, optional
+        Simulated time [s]; default ``scene.duration``.
+    dt : float, optional
+        Upper bound on the step [s]; default :func:`timestep_for`. The step used is the
+        largest one <= dt that divides ``scene.output_interval``, so dumps fall exactly
+        on the scene's output times.
+
+    Returns
+    -------
+    LammpsExport
+    """
+    from ..dem.scene import scene_to_dict
+
+    folder = Path(folder)
+    mat = scene.material
+    duration = scene.duration if duration is None else check.nonnegative("duration", duration)
+    dt_max = timestep_for(scene) if dt is None else check.positive("dt", dt)
+    output_every = max(1, math.ceil(scene.output_interval / dt_max * (1 - 1e-12)))
+    step = scene.output_interval / output_every
+    n_steps = int(round(duration / step))
+
+    A = mat.A if scene.damping else 0.0
+    classes = size_classes(scene.masses, tolerance=tolerance, n_classes=n_classes)
+    K = classes.n_classes
+    eta = damping_table(classes.masses, A or 0.0, mat.reduced_modulus, base=True)
+    if scene.friction and scene.gamma_t > 0 and not A:
+        raise ValueError(f"damping = {scene.damping!r} is invalid with friction and gamma_t = "
+                         f"{scene.gamma_t!r} > 0: LAMMPS scales the tangential damping by "
+                         "the normal viscoelastic damping, which needs A > 0")
+    x_gamma, delta_ref = _tangential(scene, mat)
+    mu = scene.mu if scene.friction else 0.0
+
+    # atoms: free spheres 1..n (scene order), base spheres n+1..n+m
+    n, nb = scene.n, scene.n_base
+    L = scene.length
+    pos2 = np.concatenate([scene.positions, scene.base_positions])
+    rad = np.concatenate([scene.radii, scene.base_radii])
+    pos = np.column_stack([np.mod(pos2[:, 0], L), pos2[:, 1], np.zeros(n + nb)])
+    vel = np.zeros((n + nb, 3))
+    vel[:n, :2] = scene.velocities
+    spin = np.zeros((n + nb, 3))
+    spin[:n, 2] = scene.spins
+    types = np.concatenate([classes.index + 1, np.full(nb, K + 1)])
+    r_max = float(rad.max())
+    box = ((0.0, L), (float((pos[:, 1] - rad).min() - r_max),
+                      float((pos[:, 1] + rad).max() + r_max)), (-r_max, r_max))
+
+    folder.mkdir(parents=True, exist_ok=True)
+    write_data(folder / DATA, ids=np.arange(1, n + nb + 1), types=types, radii=rad, rho=mat.rho,
+               positions=pos, velocities=vel, spins=spin, box=box, n_types=K + 1,
+               title=f"{scene.name}: {n} free + {nb} base spheres, {K} size classes")
+    g = scene.gravity_vector
+    integrate = "nve/sphere" if scene.rotation else "nve"
+    lines = [HEADER.format(what=f"scene {scene.name!r}", dimension=2, boundary="p m p"),
+             f"read_data       {DATA}",
+             f"group           free id 1:{n}",
+             (f"group           base id {n + 1}:{n + nb}" if nb else "group           base empty"),
+             "",
+             f"# {K} size classes (types 1..{K}), base = type {K + 1}; worst |A_eff/A - 1| = "
+             f"{classes.max_error:.3e}",
+             f"# eta_n0 = A Y/(1-nu^2)/m_eff(classes) with A = {fmt(A or 0.0)} s, "
+             f"Y/(1-nu^2) = {fmt(mat.reduced_modulus)} Pa",
+             f"# tangential: x_gamma = gamma_t/(A Y/(1-nu^2) sqrt(R delta_ref)), gamma_t = "
+             f"{fmt(scene.gamma_t)} N s/m, delta_ref = {fmt(delta_ref)} m",
+             "pair_style      granular",
+             *pair_coeff_lines(mat.Y, mat.nu, eta, x_gamma, mu),
+             "",
+             f"neighbor        {fmt(max(scene.skin, 1e-3 * r_max))} bin",
+             "neigh_modify    delay 0 every 1 check yes"
+             + (f" exclude type {K + 1} {K + 1}" if nb else ""),
+             f"timestep        {fmt(step)}",
+             (f"fix             base_fixed base freeze" if nb else ""),
+             f"fix             move free {integrate}",
+             "fix             flat all enforce2d",
+             (f"fix             grav free gravity {fmt(scene.gravity)} vector {fmt(g[0] / scene.gravity)}"
+              f" {fmt(g[1] / scene.gravity)} 0.0" if scene.gravity > 0 else ""),
+             "",
+             f"thermo          {output_every}",
+             "thermo_style    custom step time atoms ke",
+             "thermo_modify   norm no lost error",
+             f"dump            traj free custom {output_every} {DUMP} id type radius mass x y vx vy"
+             " omegaz",
+             "dump_modify     traj sort id time yes format float %.17g",
+             f"run             {n_steps}",
+             ""]
+    (folder / DECK).write_text("\n".join(ln for ln in lines if ln is not None) + "\n")
+    # as in a collide results folder, so collide.dem.observe.load_frames reads LAMMPS runs
+    (folder / "scene.json").write_text(json.dumps(
+        {"fingerprint": scene.fingerprint(), "scene": scene_to_dict(scene), "engine": "lammps"}))
+    meta = {"n_free": n, "n_base": nb, "n_classes": K, "class_masses": classes.masses.tolist(),
+            "a_error": classes.max_error, "a_error_base": classes.single_error,
+            "a_error_pairs": classes.pair_error, "tolerance": classes.tolerance,
+            "x_gamma": x_gamma, "tangential_overlap": delta_ref, "gamma_t": scene.gamma_t,
+            "dt": step, "n_steps": n_steps, "output_every": output_every,
+            "output_interval": scene.output_interval, "duration": n_steps * step,
+            "tangential_model": "linear_nohistory (gamma_t matched at tangential_overlap)"}
+    (folder / META).write_text(json.dumps(meta, indent=1))
+    return LammpsExport(folder=folder, classes=classes, a_error=classes.max_error,
+                        x_gamma=x_gamma, tangential_overlap=delta_ref, dt=step,
+                        n_steps=n_steps, output_every=output_every)

@@ -1,0 +1,201 @@
+"""The two-body collision of eq. (6) integrated with diffrax.
+
+Eq. (6) of Pöschel, Salueña & Schwager (2001), in dimensionless form,
+
+.. math::
+
+    x'' + \\tfrac54 x^{3/2} + b\\sqrt{x}\\,x' = 0,\\qquad x(0) = 0,\\; x'(0) = 1,
+
+has a right-hand side that is not Lipschitz at x = 0 (the start, and the end when
+the collision ends at x = 0). We integrate it in the regularised form derived in
+:mod:`collide.symbolic` (``regularised_rhs_exprs``): with x = y^2 and
+dtau = 2 y dsigma,
+
+.. math::
+
+    \\frac{dy}{d\\sigma} = v,\\quad
+    \\frac{dv}{d\\sigma} = -2y^2\\left(b v + \\tfrac54 y^2\\right),\\quad
+    \\frac{d\\tau}{d\\sigma} = 2y,
+
+a polynomial system: the start (y = 0, v = 1) and the geometric end (y = 0,
+v = -e) are ordinary points, no square root is ever taken, and x = y^2 >= 0.
+Both ends are events located by a Newton root find on the dense output:
+
+* ``end="force"``: the normal force b sqrt(x) v + (5/4) x^{3/2} = y (b v + (5/4) y^2)
+  first falls to zero (Schwager & Pöschel 2008); ``b v + (5/4) y^2`` crosses zero
+  simply there (for b = 0 the collision ends at y = 0, which is also watched);
+* ``end="geometric"``: y (hence x) returns to zero (Ramírez et al. 1999).
+
+A first event, v = 0, gives the maximal compression y^2. At every event the
+derivative of v in sigma vanishes, so e = -v is insensitive to the event time.
+
+References
+----------
+T. Schwager and T. Pöschel, Phys. Rev. E 78, 051304 (2008), doi:10.1103/PhysRevE.78.051304.
+R. Ramírez, T. Pöschel, N. V. Brilliantov and T. Schwager, Phys. Rev. E 60, 4465 (1999),
+doi:10.1103/PhysRevE.60.4465.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import diffrax as dfx
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+import sympy as sp
+
+from . import symbolic
+
+__all__ = ["SOLVERS", "END_CRITERIA", "solve", "solve_batch", "trajectory", "DEFAULT_RTOL",
+           "DEFAULT_ATOL", "DEFAULT_SOLVER"]
+
+END_CRITERIA = ("force", "geometric")
+SOLVERS = {"Tsit5": dfx.Tsit5, "Dopri5": dfx.Dopri5, "Dopri8": dfx.Dopri8,
+           "Kvaerno5": dfx.Kvaerno5}
+DEFAULT_SOLVER = "Tsit5"
+DEFAULT_RTOL = 1e-12
+DEFAULT_ATOL = 1e-12
+_MAX_STEPS = 1 << 18
+_SIGMA_MAX = 1e15  # events end the solve; this only bounds the interval
+
+# The laws, lowered from their symbolic derivation (no law is typed here).
+_ARGS = (symbolic.y_reg, symbolic.v, symbolic.b)
+_drhs = tuple(sp.lambdify(_ARGS, e, modules="jax") for e in symbolic.regularised_rhs_exprs)
+_force_over_y = sp.lambdify(_ARGS, symbolic.regularised_force_expr, modules="jax")
+_dissipation = sp.lambdify(_ARGS, symbolic.regularised_dissipation_expr, modules="jax")
+_twice_potential = sp.lambdify(_ARGS, symbolic.regularised_twice_potential_expr, modules="jax")
+
+
+def _vector_field(t, y, args):
+    """d(y, v, tau, D)/dsigma; D = dissipated energy / b (for e near 1)."""
+    del t
+    yy, v, _, _ = y
+    rhs = tuple(jnp.asarray(f(yy, v, args), dtype=jnp.float64) + 0.0 * yy for f in _drhs)
+    return rhs + (_dissipation(yy, v, args),)
+
+
+# diffrax calls event conditions as cond(t, y, args, **kwargs): here t is sigma,
+# y the state (y, v, tau) and args the damping b.
+def _cond_vmax(t, y, args, **kwargs):
+    del t, args, kwargs
+    return y[1]
+
+
+def _cond_force(t, y, args, **kwargs):
+    del t, kwargs
+    # F / sqrt(x) = b v + (5/4) y^2 has the sign of the force while y > 0, but its
+    # continuation turns positive again past y = 0 (within one step, for small b).
+    # b v + (5/4) y |y| (C^1) keeps only the first sign change; for b = 0 it is the
+    # geometric end. Divided by 1 + b so that the root finder's |f| < atol test is
+    # scale-free.
+    yy, v = y[0], y[1]
+    past = jnp.where(yy < 0, 2.0, 0.0) * _force_over_y(yy, v, 0.0)  # (5/4) y^2 past y = 0
+    return (_force_over_y(yy, v, args) - past) / (1.0 + args)
+
+
+def _cond_contact(t, y, args, **kwargs):
+    del t, args, kwargs
+    return y[0]
+
+
+def _end_conds(end):
+    return _cond_force if end == "force" else _cond_contact
+
+
+def _solve_phase(solver, s0, state0, b, cond, rtol, atol, saveat, max_steps):
+    root = optx.Newton(rtol=1e-13, atol=1e-14)
+    return dfx.diffeqsolve(
+        dfx.ODETerm(_vector_field), solver, t0=s0, t1=_SIGMA_MAX, dt0=None, y0=state0, args=b,
+        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
+        event=dfx.Event(cond, root_finder=root), saveat=saveat, max_steps=max_steps,
+        throw=False)
+
+
+def _solve_one(b, end, solver_name, rtol, atol, max_steps):
+    """Scalar b -> (e, tau_c, x_max, n_steps, ok) with float64 leaves."""
+    solver = SOLVERS[solver_name]()
+    b = jnp.asarray(b, dtype=jnp.float64)
+    zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
+    s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
+                      dfx.SaveAt(t1=True), max_steps)
+    mid = jax.tree.map(lambda a: a[-1], s1.ys)
+    s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
+                      dfx.SaveAt(t1=True), max_steps)
+    y, v, tau, dis = (a[-1] for a in s2.ys)
+    ok = (s1.result == dfx.RESULTS.event_occurred) & (s2.result == dfx.RESULTS.event_occurred)
+    steps = s1.stats["num_steps"] + s2.stats["num_steps"]
+    return {"e": _restitution(y, v, dis, b), "duration": tau, "max_compression": mid[0] ** 2,
+            "end_compression": y**2, "sigma_end": s2.ts[-1], "num_steps": steps, "ok": ok}
+
+
+def _restitution(y, v, dis, b):
+    """e at the end event: from the energy balance where e is near 1, else -v.
+
+    e^2 = 1 - 2 b D - 2 U(x_end) (E = v^2/2 + U, E(0) = 1/2): the loss 2 b D is
+    integrated with a relative error, so 1 - e stays accurate as b -> 0 (and b = 0
+    gives e = 1 exactly at the geometric end). Where e^2 < 1/2 the subtraction
+    would cancel, and -v is used.
+    """
+    loss = 2.0 * b * dis + _twice_potential(jnp.abs(y), v, b)
+    e2 = 1.0 - loss
+    by_energy = loss / (1.0 + jnp.sqrt(jnp.maximum(e2, 0.0)))  # 1 - e
+    return jnp.where(e2 > 0.5, 1.0 - by_energy, -v)
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled(end, solver_name, rtol, atol, batched, max_steps=_MAX_STEPS):
+    fn = functools.partial(_solve_one, end=end, solver_name=solver_name, rtol=rtol, atol=atol,
+                           max_steps=max_steps)
+    return jax.jit(jax.vmap(fn) if batched else fn)
+
+
+def solve(b, end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """Integrate one collision per value of ``b`` (float64 NumPy array, any shape).
+
+    Returns a dict of NumPy arrays of the shape of ``b``: ``e``, ``duration``
+    (tau_c), ``max_compression``, ``sigma_end``, ``num_steps``, ``ok``.
+    One compilation per (shape, end, solver, tolerances); vmapped inside.
+    """
+    b = np.asarray(b, dtype=np.float64)
+    flat = b.reshape(-1)
+    fn = _compiled(end, solver, float(rtol), float(atol), True)
+    out = fn(jnp.asarray(flat))
+    return {k: np.asarray(a).reshape(b.shape) for k, a in out.items()}
+
+
+def solve_batch(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """The jitted, vmapped solver itself: 1-D float64 jax array of b -> dict (benchmarks)."""
+    return _compiled(end, solver, float(rtol), float(atol), True)
+
+
+def solve_scalar(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
+    """The jitted scalar solver: float64 scalar b -> dict (benchmarks)."""
+    return _compiled(end, solver, float(rtol), float(atol), False)
+
+
+def trajectory(b, end="force", n=201, *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL,
+               atol=DEFAULT_ATOL):
+    """(tau, x, v) at ``n`` points of the collision, uniform in the regularised time sigma."""
+    solver_ = SOLVERS[solver]()
+    b = jnp.asarray(b, dtype=jnp.float64)
+    zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
+    s1 = _solve_phase(solver_, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
+                      dfx.SaveAt(t1=True, dense=True), _MAX_STEPS)
+    mid = jax.tree.map(lambda a: a[-1], s1.ys)
+    s2 = _solve_phase(solver_, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
+                      dfx.SaveAt(t1=True, dense=True), _MAX_STEPS)
+    s_mid, s_end = float(s1.ts[-1]), float(s2.ts[-1])
+    grid = np.linspace(0.0, s_end, n)
+    pts = []
+    for s in grid:
+        sol = s1 if s <= s_mid else s2
+        pts.append([float(a) for a in sol.evaluate(jnp.asarray(min(s, s_end)))])
+    y, v, tau, _ = np.array(pts).T
+    return tau, y**2, v
+
+
+del eqx
