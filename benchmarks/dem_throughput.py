@@ -120,8 +120,10 @@ def main(argv=None):
     if not args.no_compile:
         results["compile"] = compile_times()
         c = results["compile"]
-        print(f"compile: first step {c['cold']['first_step_s']:.1f} s cold (empty numba cache), "
-              f"{c['cached']['first_step_s']:.2f} s cached")
+        for k in ("cold", "cached"):
+            print(f"compile ({k}{', empty numba cache' if k == 'cold' else ''}): import + scene + "
+                  f"initial forces {c[k]['import_and_setup_s']:.2f} s, first step "
+                  f"{c[k]['first_step_s']:.2f} s")
     print(f"{'N':>6} {'steps':>7} {'dt [s]':>10} {'collide [ps/s]':>15} {'LAMMPS [ps/s]':>14} "
           f"{'ratio':>6}  size classes, A error")
     with tempfile.TemporaryDirectory() as work:

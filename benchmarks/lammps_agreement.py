@@ -23,6 +23,7 @@ Writes ``<out>/agreement.json`` and ``<out>/agreement.png``. Runs are kept in
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import time
@@ -80,7 +81,8 @@ def main(argv=None):
     if args.naive:
         for a, key in ((1 / 16, "naive_a1_16"), (16.0, "naive_a16")):
             sc = naive_scale(base, a).replace(dt=None)
-            cases["lammps_" + key] = (a, sc.replace(dt=suggest_timestep(sc, args.steps_per_collision)))
+            sc = sc.replace(dt=suggest_timestep(sc, args.steps_per_collision))
+            cases["lammps_" + key] = (a, sc)
 
     r = float(np.mean(base.radii))
     bin_width, height = 0.4 * r, None
@@ -90,12 +92,17 @@ def main(argv=None):
         done = folder / "frames" / "frames_00000.npz"
         t0 = time.perf_counter()
         ex = lammps(sc, folder)
-        if not done.exists():
+        digest = hashlib.sha256((folder / "in.lammps").read_bytes()
+                                + (folder / "data.lammps").read_bytes()).hexdigest()
+        old = json.loads((folder / "bench.json").read_text()) \
+            if (folder / "bench.json").exists() else {}
+        if done.exists() and old.get("deck_sha256") == digest:
+            records[key] = old
+        else:
             res = run_lammps(folder, np=args.np)
             write_results(folder)
-            records[key] = {"loop_time_s": res.loop_time, "steps": res.steps}
-        else:
-            records[key] = json.loads((folder / "bench.json").read_text())
+            records[key] = {"loop_time_s": res.loop_time, "steps": res.steps,
+                            "deck_sha256": digest}
         records[key].update(alpha=alpha, dt=ex.dt, n_classes=ex.n_classes, a_error=ex.a_error,
                             wall_s=time.perf_counter() - t0)
         (folder / "bench.json").write_text(json.dumps(records[key]))

@@ -50,8 +50,8 @@ import sympy as sp
 
 from . import symbolic
 
-__all__ = ["SOLVERS", "END_CRITERIA", "solve", "solve_batch", "trajectory", "DEFAULT_RTOL",
-           "DEFAULT_ATOL", "DEFAULT_SOLVER"]
+__all__ = ["SOLVERS", "END_CRITERIA", "solve", "solve_batch", "solve_scalar", "trajectory",
+           "tolerance_solver", "DEFAULT_RTOL", "DEFAULT_ATOL", "DEFAULT_SOLVER"]
 
 END_CRITERIA = ("force", "geometric")
 SOLVERS = {"Tsit5": dfx.Tsit5, "Dopri5": dfx.Dopri5, "Dopri8": dfx.Dopri8,
@@ -157,14 +157,18 @@ def solve(b, end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFA
     """Integrate one collision per value of ``b`` (float64 NumPy array, any shape).
 
     Returns a dict of NumPy arrays of the shape of ``b``: ``e``, ``duration``
-    (tau_c), ``max_compression``, ``sigma_end``, ``num_steps``, ``ok``.
-    One compilation per (shape, end, solver, tolerances); vmapped inside.
+    (tau_c), ``max_compression``, ``end_compression``, ``sigma_end``, ``num_steps``,
+    ``ok``. Vmapped inside; the batch is padded to the next power of two, so there is
+    one compilation per size bucket (end, solver, tolerances), not per shape.
     """
     b = np.asarray(b, dtype=np.float64)
     flat = b.reshape(-1)
+    n = flat.size
+    size = 1 << max(0, (n - 1).bit_length())
+    padded = np.concatenate([flat, np.full(size - n, flat[0])]) if size > n else flat
     fn = _compiled(end, solver, float(rtol), float(atol), True)
-    out = fn(jnp.asarray(flat))
-    return {k: np.asarray(a).reshape(b.shape) for k, a in out.items()}
+    out = fn(jnp.asarray(padded))
+    return {k: np.asarray(a)[:n].reshape(b.shape) for k, a in out.items()}
 
 
 def solve_batch(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
@@ -177,25 +181,48 @@ def solve_scalar(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=
     return _compiled(end, solver, float(rtol), float(atol), False)
 
 
+@functools.lru_cache(maxsize=None)
+def tolerance_solver(end="force", solver=DEFAULT_SOLVER, batched=True):
+    """Jitted ``fn(b, rtol, atol) -> dict`` with the tolerances traced (one compilation
+    for all tolerances; used by ``benchmarks/work_precision.py``)."""
+
+    def fn(b, rtol, atol):
+        return _solve_one(b, end, solver, rtol, atol, _MAX_STEPS)
+
+    return jax.jit(jax.vmap(fn, in_axes=(0, None, None)) if batched else fn)
+
+
 def trajectory(b, end="force", n=201, *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL,
                atol=DEFAULT_ATOL):
     """(tau, x, v) at ``n`` points of the collision, uniform in the regularised time sigma."""
-    solver_ = SOLVERS[solver]()
-    b = jnp.asarray(b, dtype=jnp.float64)
-    zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
-    s1 = _solve_phase(solver_, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
-                      dfx.SaveAt(t1=True, dense=True), _MAX_STEPS)
-    mid = jax.tree.map(lambda a: a[-1], s1.ys)
-    s2 = _solve_phase(solver_, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
-                      dfx.SaveAt(t1=True, dense=True), _MAX_STEPS)
-    s_mid, s_end = float(s1.ts[-1]), float(s2.ts[-1])
-    grid = np.linspace(0.0, s_end, n)
-    pts = []
-    for s in grid:
-        sol = s1 if s <= s_mid else s2
-        pts.append([float(a) for a in sol.evaluate(jnp.asarray(min(s, s_end)))])
-    y, v, tau, _ = np.array(pts).T
-    return tau, y**2, v
+    fn = _compiled_trajectory(end, solver, float(rtol), float(atol), int(n))
+    tau, x, v = fn(jnp.asarray(b, dtype=jnp.float64))
+    return np.asarray(tau), np.asarray(x), np.asarray(v)
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled_trajectory(end, solver_name, rtol, atol, n):
+    def run(b):
+        solver = SOLVERS[solver_name]()
+        zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
+        save = dfx.SaveAt(t1=True, dense=True)
+        s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
+                          save, _MAX_STEPS)
+        mid = jax.tree.map(lambda a: a[-1], s1.ys)
+        s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol, save,
+                          _MAX_STEPS)
+        s_mid, s_end = s1.ts[-1], s2.ts[-1]
+        grid = jnp.linspace(0.0, 1.0, n) * s_end
+
+        def at(s):
+            a = s1.evaluate(jnp.minimum(s, s_mid))
+            c = s2.evaluate(jnp.clip(s, s_mid, s_end))
+            return jax.tree.map(lambda p, q: jnp.where(s <= s_mid, p, q), a, c)
+
+        y, v, tau, _ = jax.vmap(at)(grid)
+        return tau, y**2, v
+
+    return jax.jit(run)
 
 
 del eqx

@@ -140,6 +140,7 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
     folder = runs_dir(out, size) / case.key
     record_path = folder / "fig2_case.json"
     old = json.loads(record_path.read_text()) if record_path.exists() else {}
+    _refresh_fingerprint(folder, scene)
     t0 = time.perf_counter()
     failure, steady, resumed_from, speed = None, None, None, None
     try:
@@ -170,6 +171,31 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
     }
     record_path.write_text(json.dumps(record, indent=1))
     return {"record": record, "series": series, "scene": scene, "folder": folder}
+
+
+def _refresh_fingerprint(folder: Path, scene) -> None:
+    """Keep a folder resumable across a change of the fingerprint's *definition*.
+
+    When ``scene.json`` holds exactly this scene (every field equal in its JSON form)
+    under a fingerprint computed by an older rule, the stored fingerprint is updated;
+    a folder of a different scene is left alone (and ``run`` refuses it).
+    """
+    from collide.dem import scene_to_dict
+
+    path = folder / "scene.json"
+    if not path.is_file():
+        return
+    stored = json.loads(path.read_text())
+    fp = scene.fingerprint()
+    if stored.get("fingerprint") == fp:
+        return
+    same = json.dumps(stored.get("scene"), sort_keys=True) == json.dumps(
+        json.loads(json.dumps(scene_to_dict(scene))), sort_keys=True)
+    if same:
+        stored["fingerprint"] = fp
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(stored, indent=1))
+        tmp.replace(path)
 
 
 def _tau_c(scene) -> float:

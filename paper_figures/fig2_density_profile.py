@@ -38,7 +38,7 @@ import _common  # noqa: E402
 
 N_BLOCKS = 5
 BIN_DIAMETERS = 0.1  # bin width in mean diameters
-TOP_DIAMETERS = 40.0  # profile top in mean diameters
+TOP_DIAMETERS = 150.0  # profile top in mean diameters (dilute naive flows rise high)
 MASK = 0.01  # bins where either profile exceeds this enter D
 
 
@@ -178,7 +178,8 @@ def summarise(prof, geometry, records, size):
         "correct_scaling_collapses": bool(collapse_metric <= noise),
         "naive16_more_dilute": sig_dir(n16, "bulk_solid_fraction", -1),
         "naive16_thicker": sig_dir(n16, "h95", +1) or sig_dir(n16, "centre_of_mass", +1),
-        "naive1_16_denser": sig_dir(n1_16, "bulk_solid_fraction", +1),
+        "naive1_16_denser_bulk": sig_dir(n1_16, "bulk_solid_fraction", +1),
+        "naive1_16_thinner": sig_dir(n1_16, "h95", -1) or sig_dir(n1_16, "centre_of_mass", -1),
         "naive16_beyond_noise": bool(n16["D"] > noise),
         "naive1_16_beyond_noise": bool(n1_16["D"] > noise),
         "naive49_more_dilute_than_naive16":
@@ -236,8 +237,7 @@ def plot(prof, summary, out, size):
     ax.fill_between(o["z"], o["phi"] - summary["noise"]["level"],
                     o["phi"] + summary["noise"]["level"], color="0.85", lw=0,
                     label="original ± noise level (2σ)", zorder=0)
-    zmax = 1.6 * max(e["scalars"]["h95"] for e in prof.values())
-    ax.set_xlim(0, min(zmax, o["z"].max()))
+    ax.set_xlim(0, 4.0 * o["scalars"]["h95"])
     ax.set_xlabel("height above the base / α  [m]")
     ax.set_ylabel("2D solid fraction")
     ax.set_title(f"Fig. 2: density profiles ({size} size)", fontsize=9)
@@ -253,13 +253,18 @@ def plot(prof, summary, out, size):
         w = prof["original_seed0"]["window"]
         ax.axvspan(w[0], w[1], color="0.92", zorder=0)
     axes[1].set_title("relaxation (grey: averaging window)", fontsize=9)
-    verdict = ", ".join(f"{k.replace('_alpha', ' α=').replace('1_16', '1/16')}: "
-                        f"{'steady' if v['kinetic_energy'] else 'NOT steady'}"
-                        for k, v in summary["steady_state"].items()
-                        if not k.startswith("original_seed") or k == "original_seed0")
-    axes[2].set_title("steady-state test (KE): " + verdict[:0], fontsize=9)
+    lines = []
+    for k, v in summary["steady_state"].items():
+        ok = v["kinetic_energy"] and v["mean_height"]
+        lines.append(f"{prof[k]['case'].label}: {'steady' if ok else 'NOT steady'}")
+    axes[2].text(0.02, 0.98, "steady-state test (KE and mean height,\nsecond half of each run):\n"
+                 + "\n".join(lines), transform=axes[2].transAxes, va="top", fontsize=6,
+                 bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    axes[2].set_yscale("log")
+    axes[1].set_yscale("log")
     fig.tight_layout()
-    _common.save_figure(fig, out, "fig2_density_profile")
+    _common.save_figure(fig, out, "fig2_density_profile" + ("" if size == "default"
+                                                            else f"_{size}"))
 
 
 def main(out_dir=None, quick=False, full=False, progress=True) -> dict:
@@ -299,8 +304,36 @@ def main(out_dir=None, quick=False, full=False, progress=True) -> dict:
                      ["z_over_alpha_m"] + keys,
                      zip(prof[keys[0]]["z"], *[prof[k]["phi"] for k in keys]), params)
     plot(prof, summary, out, size)
+    _common.save_text(out, stem + ".md", markdown(summary))
     _print(summary)
     return {"summary": summary, "profiles": prof}
+
+
+def markdown(s) -> str:
+    """The summary as a Markdown table (for the README)."""
+    n = s["noise"]
+    lines = [f"Fig. 2, {s['size']} size: noise level {n['level']:.4f} in solid fraction "
+             f"(max of 2σ from block errors, {2 * n['sigma']:.4f}, and the original-replica "
+             f"difference, {n['seed_to_seed_D']:.4f}); collapse metric "
+             f"{s['collapse_metric']:.4f} = {s['collapse_over_noise']:.2f} × noise.", "",
+             "| run | D (RMS Δφ) | D / noise | bulk φ (Δ, z) | h95 [m] (Δ, z) | steady (KE / height) |",
+             "|---|---|---|---|---|---|"]
+    o = s["original_scalars"]
+    st = s["steady_state"]
+    lines.append(f"| original | — | — | {o['bulk_solid_fraction']:.4f} | {o['h95']:.3f} | "
+                 f"{st['original_seed0']['kinetic_energy']} / {st['original_seed0']['mean_height']} |")
+    for k, c in s["comparisons"].items():
+        b, h = c["scalars"]["bulk_solid_fraction"], c["scalars"]["h95"]
+        lines.append(f"| {k} | {c['D']:.4f} | {c['D_over_noise']:.2f} | {b['value']:.4f} "
+                     f"({b['difference']:+.4f}, {b['z']:+.1f}) | {h['value']:.3f} "
+                     f"({h['difference']:+.3f}, {h['z']:+.1f}) | "
+                     f"{st[k]['kinetic_energy']} / {st[k]['mean_height']} |")
+    stopped = {k: r["stopped"] for k, r in s["runs"].items() if r.get("stopped")}
+    for k, msg in stopped.items():
+        lines.append(f"\n{k} stopped early: {msg}")
+    lines.append("")
+    lines.append("checks: " + ", ".join(f"{k} = {v}" for k, v in s["checks"].items()))
+    return "\n".join(lines) + "\n"
 
 
 def _print(s):

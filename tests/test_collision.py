@@ -31,10 +31,15 @@ def ref(end, key="e", bs=GRID_B):
     return np.array([float(GRID[b][f"{key}_{end}"]) for b in bs])
 
 
-@pytest.fixture(scope="module", params=ENDS)
-def ode_grid(request):
-    end = request.param
-    return end, collision(GRID_B, end=end)
+@pytest.fixture(scope="module")
+def grid_results():
+    # one solve per end on the reference grid (one compilation each), shared by the tests
+    return {end: collision(GRID_B, end=end) for end in ENDS}
+
+
+@pytest.fixture(params=ENDS)
+def ode_grid(request, grid_results):
+    return request.param, grid_results[request.param]
 
 
 # --- diffrax against the reference -------------------------------------------------
@@ -58,45 +63,46 @@ def test_ode_durations_and_compression(ode_grid):
     assert np.abs(res.max_compression - xmax).max() <= 1e-10
 
 
-def test_nearly_elastic_relative_loss():
+def test_nearly_elastic_relative_loss(ode_grid):
     # 1 - e to relative 1e-6 at b = 1e-8 (e from the energy balance, not -v)
-    for end in ENDS:
-        e = restitution(1e-8, end=end, method="ode")
-        assert abs((1 - e) / (1 - float(GRID[1e-8][f"e_{end}"])) - 1) <= 1e-6
+    end, res = ode_grid
+    i = list(GRID_B).index(1e-8)
+    assert abs((1 - res.e[i]) / (1 - float(GRID[1e-8][f"e_{end}"])) - 1) <= 1e-6
 
 
-def test_elastic_limit():
-    for end in ENDS:
-        res = collision(0.0, end=end)
-        assert abs(res.e - 1.0) <= 1e-14
-        assert abs(res.duration - TAU_ELASTIC) <= 1e-9
-        assert abs(res.max_compression - 1.0) <= 1e-10
+def test_elastic_limit(ode_grid):
+    end, res = ode_grid
+    assert GRID_B[0] == 0.0
+    assert abs(res.e[0] - 1.0) <= 1e-14
+    assert abs(res.duration[0] - TAU_ELASTIC) <= 1e-9
+    assert abs(res.max_compression[0] - 1.0) <= 1e-10
 
 
-def test_first_order_coefficient_from_the_solver():
+def test_first_order_coefficient_from_the_solver(ode_grid):
     # e = 1 - c1 b + O(b^2) with c1 = (4/5) B(3/5, 3/2); c2 b ~ 0.6e-6 at b = 1e-6
-    for end in ENDS:
-        b = 1e-6
-        slope = (1 - restitution(b, end=end, method="ode")) / b
-        assert abs(slope - C1) <= 1e-6
+    _, res = ode_grid
+    small = (GRID_B > 0) & (GRID_B <= 1e-6)
+    slope = (1 - res.e[small]) / GRID_B[small]
+    assert np.all(np.abs(slope - C1) <= 1e-6)
 
 
-def test_force_end_precedes_geometric_end():
-    b = np.array([1e-4, 0.1, 1.0, 10.0])
-    f, g = collision(b, end="force"), collision(b, end="geometric")
-    assert np.all(f.duration < g.duration) and np.all(f.e > g.e)
+def test_force_end_precedes_geometric_end(grid_results):
+    f, g = grid_results["force"], grid_results["geometric"]
+    pos = GRID_B > 0
+    assert np.all(f.duration[pos] < g.duration[pos])
+    # e_force - e_geometric = O(b^(5/2)) (Schwager & Pöschel 2008): below float64 at 1e-8
+    assert np.all(f.e >= g.e) and np.all((f.e > g.e)[GRID_B >= 1e-4])
     # at the force end b v + (5/4) x = 0, so x_end / e = (4/5) b: the overlap then
     # closes in 1.5 A seconds whatever the speed (LAMMPS' contact time, see below)
-    assert np.allclose(f.end_compression / f.e, 0.8 * b, rtol=1e-8, atol=0)
+    assert np.allclose(f.end_compression[pos] / f.e[pos], 0.8 * GRID_B[pos], rtol=1e-8, atol=0)
     assert np.all(g.end_compression <= 1e-20)
 
 
-def test_hard_cases_finite_and_never_at_zero():
-    b = np.concatenate([[0.0], np.logspace(-8, 3, 12)])
-    for end in ENDS:
-        res = collision(b, end=end)
-        assert np.all(np.isfinite(res.e)) and np.all((res.e > 0) & (res.e <= 1))
-        assert np.all(res.duration > 0.1) and np.all(res.max_compression > 0)
+def test_hard_cases_finite_and_never_at_zero(ode_grid):
+    # b = 0, 1e-8 ... 1e3: no NaN, no event missed (collision() raises) or found at 0
+    _, res = ode_grid
+    assert np.all(np.isfinite(res.e)) and np.all((res.e > 0) & (res.e <= 1))
+    assert np.all(res.duration > 0.1) and np.all(res.max_compression > 0)
 
 
 def test_trajectory():
@@ -108,11 +114,11 @@ def test_trajectory():
 
 
 def test_float32_is_promoted():
-    b32 = np.array([0.1, 1.0], dtype=np.float32)
+    b32 = np.float32(0.1)
     e = restitution(b32, method="ode")
-    assert e.dtype == np.float64
-    assert np.allclose(e, restitution(b32.astype(np.float64), method="ode"), rtol=0, atol=0)
-    assert isinstance(restitution(np.float32(0.5)), float)
+    assert isinstance(e, float)
+    assert e == restitution(float(b32), method="ode")  # the same float64 problem
+    assert restitution(np.array([0.1, 1.0], dtype=np.float32)).dtype == np.float64
 
 
 @pytest.mark.parametrize("bad", [-1e-3, math.nan, math.inf, [0.1, -2.0], "x"])

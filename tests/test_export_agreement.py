@@ -66,9 +66,15 @@ def test_default_deck_trajectories_stay_close(falling, tmp_path):
 
 
 def test_small_chute_density_profiles_agree_within_noise(tmp_path):
-    """A 150-sphere chute flowing for 3 s in both engines: the time-averaged solid fraction
-    profiles over [1, 3] s agree within 3 sigma in 95 % of the bins, sigma from the spread
-    between 4 time windows of each run (combined in quadrature)."""
+    """A 150-sphere chute flowing for 3 s in both engines (the same seed: the runs become
+    independent realizations after a few tenths of a second, by chaos). Profiles averaged
+    over [1, 3] s; sigma is the spread between 4 time windows of each run, combined in
+    quadrature. Criterion: |delta phi| <= 3 sigma in >= 80 % of the bins inside the flow
+    and rms delta phi <= 0.035. Calibration (scratch runs, this LAMMPS): seeds 1, 2, 3, 4, 6
+    give 86-100 % and rms 0.009-0.025; LAMMPS with A/2 gives 53 % and 0.057, with mu = 0.05
+    57-67 %: the test fails on a wrong damping or friction. Window spread underestimates
+    the realization noise of so short a run (different seeds differ by rms up to 0.035),
+    hence 80 %, not 99.7 %."""
     sc = chute_scene(n_particles=150, length=3.0, duration=3.0, output_interval=0.05, seed=1)
     ex = lammps(sc, tmp_path / "lammps")
     run_lammps(tmp_path / "lammps")
@@ -81,7 +87,9 @@ def test_small_chute_density_profiles_agree_within_noise(tmp_path):
     _, phi_o, s_o = profile_noise(ours, **kw)
     sigma = np.hypot(s_l, s_o)
     body = (phi_l + phi_o) > 0.1  # bins inside the flow
-    zscore = np.abs(phi_l - phi_o)[body] / np.maximum(sigma[body], 1e-3)
-    assert np.mean(zscore < 3) >= 0.95, zscore
+    dphi = (phi_l - phi_o)[body]
+    within = np.mean(np.abs(dphi) <= 3 * sigma[body])
+    rms = float(np.sqrt(np.mean(dphi**2)))
+    assert within >= 0.8 and rms <= 0.035, (within, rms)
     # a meaningful comparison: the flow is dense and the noise is small
     assert phi_o[body].max() > 0.5 and np.median(sigma[body]) < 0.05

@@ -23,7 +23,8 @@ def brute_force_errors(m, cls):
     return np.abs(pair - 1).max(), np.abs(base - 1).max()
 
 
-@given(seed=st.integers(0, 10_000), poly=st.floats(0.0, 0.6), tol=st.sampled_from([0.003, 0.01, 0.05]))
+@given(seed=st.integers(0, 10_000), poly=st.floats(0.0, 0.6),
+       tol=st.sampled_from([0.003, 0.01, 0.05]))
 def test_every_contact_within_tolerance(seed, poly, tol):
     rng = np.random.default_rng(seed)
     r = 0.05 * (1 + poly * rng.uniform(-1, 1, 300))

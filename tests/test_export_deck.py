@@ -107,7 +107,8 @@ def test_tangential_factor_matches_gamma_t_at_the_reference_overlap(small_scene,
     ex = lammps(small_scene, tmp_path)
     mat = small_scene.material
     r = float(np.mean(small_scene.radii))
-    lammps_gamma = ex.x_gamma * mat.A * mat.Y / (1 - mat.nu**2) * math.sqrt(r / 2 * ex.tangential_overlap)
+    lammps_gamma = (ex.x_gamma * mat.A * mat.Y / (1 - mat.nu**2)
+                    * math.sqrt(r / 2 * ex.tangential_overlap))
     assert lammps_gamma == pytest.approx(small_scene.gamma_t, rel=1e-12)
     # delta_ref is the static overlap of a mean sphere resting on another under its weight
     kappa = 2 / 3 * mat.Y / (1 - mat.nu**2) * math.sqrt(r / 2)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from collide import _generated as gen
-from collide.collision import restitution, restitution_for
-from collide.dem import chute_scene
+from collide.collision import collision_for, restitution, restitution_for
+from collide.dem import chute_scene, suggest_timestep
 from collide.export import (LAMMPS_PACKAGE, find_lmp, lammps, read_lammps_dump, run_lammps,
                             two_sphere_restitution)
 from collide.materials import material, pair
@@ -40,6 +40,16 @@ def test_two_spheres_match_force_end_restitution(radius_2):
     ours = restitution_for(SPEEDS, CHUTE, 0.05, CHUTE, radius_2, end="force", method="ode")
     np.testing.assert_allclose(res["e"], ours, atol=1e-4, rtol=0)
     assert np.all(np.diff(res["e"]) < 0)  # e falls with impact speed (b grows as g^(1/5))
+
+
+def test_overlap_outlasts_the_force_by_three_halves_A():
+    """After the force vanishes (xi + (3/2) A xi' = 0) the spheres fly apart at constant
+    speed from the residual overlap (3/2) A |xi'|: they touch (3/2) A longer than the
+    force-end duration of our solver."""
+    res = two_sphere_restitution(SPEEDS, CHUTE, 0.05)
+    ours = collision_for(SPEEDS, CHUTE, 0.05, end="force", method="ode")["duration_s"]
+    np.testing.assert_allclose(res["duration"], ours + 1.5 * CHUTE.A, rtol=0,
+                               atol=3 * res["dt"])
 
 
 def test_frozen_partner_has_the_free_mass():
@@ -71,23 +81,27 @@ def _final_positions(scene, folder):
 
 @pytest.fixture(scope="module")
 def falling_chute():
-    # the spheres fall onto the base and collide with it and each other within 0.1 s
-    return chute_scene(n_particles=60, length=2.0, duration=0.1, output_interval=0.05, seed=2)
+    # the spheres fall onto the base and collide with it and each other within 0.1 s;
+    # dt fixed before scaling, so that it scales with everything else
+    sc = chute_scene(n_particles=60, length=2.0, duration=0.1, output_interval=0.05, seed=2)
+    return sc.replace(dt=suggest_timestep(sc))
 
 
 def test_faithfully_scaled_runs_collapse(falling_chute, tmp_path):
     """Similarity is an exact symmetry of the equations of motion (eqs. 10-18): with
     lengths / alpha and times / sqrt(alpha) the scaled LAMMPS runs reproduce the original
-    run to round-off (amplified by collisions), while the naively scaled one differs."""
+    run, while the naively scaled one differs. For alpha = 16 and 1/16 every scale factor
+    is a power of 2, so every IEEE operation scales exactly: the runs are bit-for-bit
+    the original's (the export computes x_gamma through an invariant to keep this)."""
     ref = _final_positions(falling_chute, tmp_path / "orig")
     moved = np.abs(ref.positions[-1] - ref.positions[0]).max()
     assert moved > 0.02  # the check below is about dynamics, not a scene at rest
     for alpha in (1 / 16, 16.0):
         d = _final_positions(scale(falling_chute, alpha), tmp_path / f"a{alpha:g}")
         np.testing.assert_allclose(d.times / math.sqrt(alpha), ref.times, rtol=1e-12)
-        np.testing.assert_allclose(d.positions / alpha, ref.positions, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(d.velocities / math.sqrt(alpha), ref.velocities, rtol=0,
-                                   atol=1e-7)
+        np.testing.assert_array_equal(d.positions / alpha, ref.positions)
+        np.testing.assert_array_equal(d.velocities / math.sqrt(alpha), ref.velocities)
+        np.testing.assert_array_equal(d.spins * math.sqrt(alpha), ref.spins)
     naive = _final_positions(naive_scale(falling_chute, 1 / 16).replace(dt=None),
                              tmp_path / "naive")
     assert np.abs(naive.positions[-1] * 16 - ref.positions[-1]).max() > 1e-4

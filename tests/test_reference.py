@@ -89,6 +89,7 @@ def test_shipped_reference_is_current():
         grid = {row["b"]: row for row in json.load(fh)["grid"]}
     for b in (1e-8, 0.3, 30.0):
         r = reference(b, digits=30)
-        for end in ("force", "geometric"):
-            shipped = mpmath.mpf(grid[b][f"e_{end}"])
-            assert abs(shipped - r.e(end)) < mpmath.mpf("1e-20") * shipped
+        with mpmath.workdps(30):
+            for end in ("force", "geometric"):
+                shipped = mpmath.mpf(grid[b][f"e_{end}"])
+                assert abs(shipped - r.e(end)) < mpmath.mpf("1e-20") * shipped

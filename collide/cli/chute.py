@@ -15,6 +15,10 @@ def register(sub):
     p.add_argument("--duration", type=float, default=20.0,
                    help="simulated time of the ORIGINAL system [s] (default 20); the scaled "
                         "run lasts sqrt(alpha) times as long")
+    p.add_argument("--output-interval", type=float, default=0.1,
+                   help="time between frames, original system [s] (default 0.1)")
+    p.add_argument("--checkpoint-interval", type=float, default=2.0,
+                   help="time between checkpoints, original system [s] (default 2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the initial scene")
     p.add_argument("--out", default=None,
                    help="results folder (default runs/chute_a<alpha>[_naive]_n<N>); "
@@ -34,7 +38,10 @@ def run(args):
 
     alpha = check.positive("alpha", args.alpha)
     duration = check.positive("duration", args.duration)
-    base = chute_scene(n_particles=args.particles, seed=args.seed, duration=duration)
+    base = chute_scene(n_particles=args.particles, seed=args.seed, duration=duration,
+                       output_interval=check.positive("output_interval", args.output_interval),
+                       checkpoint_interval=check.positive("checkpoint_interval",
+                                                          args.checkpoint_interval))
     scene = base if alpha == 1.0 else (naive_scale if args.naive else scale)(base, alpha)
     # dt = None: suggest_timestep on the scaled scene (safe for naive scaling too)
     scene = scene.replace(dt=None, name=f"chute alpha={alpha:g}{' naive' if args.naive else ''}")

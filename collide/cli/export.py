@@ -2,12 +2,14 @@
 
 ::
 
-    collide export lammps --scene chute --alpha 0.0625 --out run_a16
-    collide lammps-run run_a16 --np 2 --profile
+    collide export lammps --scene chute --alpha 0.0625 --out runs/lammps_a1_16
+    collide lammps-run runs/lammps_a1_16 --np 2
+    collide lammps-run runs/lammps_a1_16 --no-run --profile
 
-The first writes the deck; the second runs ``lmp`` (or ``mpirun -np N lmp``) in the
-folder and reads the dump back (``--profile`` prints the time-averaged density
-profile, computed by the same code as for our own runs).
+The first builds ``chute_scene``, scales it and writes the deck; the second runs ``lmp``
+(or ``mpirun -np N lmp``) in the folder and stores the dump as a collide results folder;
+the third prints the time-averaged density profile, computed by
+:mod:`collide.dem.observe`, the same code as for our own runs.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ def register(sub):
     q.add_argument("--naive", action="store_true",
                    help="with --alpha: scale naively (geometry and times only, same material)")
     q.add_argument("--out", required=True, help="folder for in.lammps, data.lammps, ...")
-    q.add_argument("--n-particles", type=int, default=1000, help="mobile spheres (default 1000)")
+    q.add_argument("--particles", "--n-particles", dest="n_particles", type=int, default=1000,
+                   help="mobile spheres (default 1000)")
     q.add_argument("--duration", type=float, default=None,
                    help="simulated time [s] of the original scene (scaled with it); "
                         "default the scene's")
@@ -44,7 +47,9 @@ def register(sub):
     r.add_argument("--np", type=int, default=1, help="MPI ranks (mpirun -np N lmp)")
     r.add_argument("--lmp", default=None, help="LAMMPS executable (default: lmp)")
     r.add_argument("--profile", action="store_true",
-                   help="print the time-averaged density profile of the run")
+                   help="print the density profile averaged over the second half of the run")
+    r.add_argument("--no-run", action="store_true",
+                   help="do not run: read the finished run in the folder (with --profile)")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=run_lammps_cli)
 
@@ -104,10 +109,15 @@ def run_lammps_cli(args):
     if not (folder / "in.lammps").is_file():
         raise ValueError(f"folder = {args.folder!r} is invalid: it holds no in.lammps "
                          "(write one with `collide export lammps`)")
-    res = run_lammps(folder, np=args.np, lmp=args.lmp)
-    write_results(folder)  # frames/ and series.npz: collide.dem.observe reads the folder
-    out = {"folder": str(folder), "command": " ".join(res.command), "loop_time": res.loop_time,
-           "steps": res.steps, "log": str(folder / "log.lammps")}
+    out = {"folder": str(folder), "log": str(folder / "log.lammps")}
+    if args.no_run:
+        if not (folder / "traj.lammpstrj").is_file():
+            raise ValueError(f"folder = {args.folder!r} is invalid with --no-run: it holds no "
+                             "finished run (traj.lammpstrj); run `collide lammps-run` first")
+    else:
+        res = run_lammps(folder, np=args.np, lmp=args.lmp)
+        write_results(folder)  # frames/ and series.npz: collide.dem.observe reads the folder
+        out.update(command=" ".join(res.command), loop_time=res.loop_time, steps=res.steps)
     if args.profile:
         prof = density_profile_of(lammps_frames(folder))
         out["profile"] = {"height": prof.height, "solid_fraction": prof.solid_fraction,
@@ -115,8 +125,10 @@ def run_lammps_cli(args):
     if args.json:
         print_json(out)
         return 0
-    print(f"LAMMPS: {res.steps} steps, loop time {res.loop_time:.3f} s ({out['command']})")
-    print(f"results folder: {folder} (frames/, series.npz; collide.dem.observe reads it)")
+    if not args.no_run:
+        print(f"LAMMPS: {out['steps']} steps, loop time {out['loop_time']:.3f} s "
+              f"({out['command']})")
+        print(f"results folder: {folder} (frames/, series.npz; collide.dem.observe reads it)")
     if args.profile:
         prof = out["profile"]
         print(f"density profile, second half of the run ({prof['n_frames']} frames):")

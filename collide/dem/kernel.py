@@ -43,8 +43,9 @@ the contact point, the middle of the overlap, at distances ``a_i = R_i - xi/2`` 
 ``a_j = R_j - xi/2`` from the centres. Sphere i receives ``-F_n n + F_t t`` and the
 torque ``a_i F_t``; j the opposite force and the torque ``a_j F_t`` (a_i + a_j is the
 distance of the centres, so angular momentum is conserved). The compiled step contains only
-the terms the scene asks for (friction, rotation, damping are compile-time
-constants of :func:`make_advance`).
+the terms the scene asks for: :func:`make_advance` returns a small compiled
+closure over the three flags into which the step is inlined, so each
+combination is compiled (and cached) separately with the other terms removed.
 
 The kernel is a pure function of arrays (it updates the arrays it is given,
 which :mod:`collide.dem.run` copies from an immutable state), so a JAX kernel
@@ -53,10 +54,10 @@ could stand beside it.
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numba
 import numpy as np
+
+from functools import lru_cache
 
 from .. import contact
 from .neighbours import build_verlet
@@ -80,6 +81,198 @@ def hurwitz_zeta_m12(a):
     return tot - x * r / 1.5 + 0.5 * r - 1.0 / (24.0 * r) + 1.0 / (1920.0 * x * x * r)
 
 
+# The laws of collide.contact, compiled once and inlined into the kernel. numba's cache
+# tracks this file only: after regenerating collide/_generated.py, delete
+# collide/dem/__pycache__/*.nbi (or NUMBA_CACHE_DIR) so that the kernel recompiles.
+_normal_force = numba.njit(contact.normal_force_clipped, inline="always", cache=True)
+_tangential_force = numba.njit(contact.tangential_force, inline="always", cache=True)
+_hertz_kappa = numba.njit(contact.hertz_kappa, inline="always", cache=True)
+_effective_radius = numba.njit(contact.effective_radius, inline="always", cache=True)
+
+
+@numba.njit(inline="always", cache=True)
+def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
+           start, nbr, force, torque, dt, friction, rotation, damping):
+    """Contact forces and torques (see :func:`make_forces`); inlined into each variant,
+    where the flags are constants."""
+    use_vel = damping or friction
+    force[:, :] = 0.0
+    torque[:] = 0.0
+    status = OK
+    worst = max_overlap
+    bad_i = -1
+    bad_j = -1
+    for i in range(n):
+        xi_ = pos[i, 0]
+        yi_ = pos[i, 1]
+        ri = radii[i]
+        fx = 0.0
+        fy = 0.0
+        ti = 0.0
+        vxi = vyi = wi = dvx = dvy = ai = aj = 0.0
+        if use_vel:
+            vxi = vel[i, 0]
+            vyi = vel[i, 1]
+            wi = spin[i] if rotation else 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = periodic_dx(pos[j, 0] - xi_, length)
+            dy = pos[j, 1] - yi_
+            rs = ri + radii[j]
+            r2 = dx * dx + dy * dy
+            if r2 >= rs * rs:
+                continue
+            r = np.sqrt(r2)
+            comp = rs - r
+            nx = dx / r
+            ny = dy / r
+            rj = radii[j]
+            if comp > worst * min(ri, rj):
+                worst = comp / min(ri, rj)
+                status = OVERLAP
+                bad_i = i
+                bad_j = j
+            kappa = _hertz_kappa(Y, nu, Y, nu, _effective_radius(ri, rj))
+            if use_vel:
+                dvx = vxi - vel[j, 0]
+                dvy = vyi - vel[j, 1]
+            if damping:
+                xd = dvx * nx + dvy * ny
+                fn = _normal_force(comp, xd, kappa, A)
+                if xd > 0.0 and comp < (1.0 + 1e-6) * xd * dt:
+                    # first step in contact (the contact began phi*dt ago)
+                    xs = xd * dt
+                    fd = _normal_force(xs, xd, kappa, A) - _normal_force(xs, 0.0, kappa, 0.0)
+                    fn -= hurwitz_zeta_m12(min(comp / xs, 1.0)) * fd
+                    if fn < 0.0:
+                        fn = 0.0
+            else:
+                fn = _normal_force(comp, 0.0, kappa, 0.0)
+            gx = -fn * nx
+            gy = -fn * ny
+            if friction:
+                vt = -dvx * ny + dvy * nx
+                if rotation:
+                    # lever arms to the contact point, the middle of the overlap:
+                    # they add up to the distance, so angular momentum is conserved
+                    ai = ri - 0.5 * comp
+                    aj = rj - 0.5 * comp
+                    vt += wi * ai + spin[j] * aj
+                ft = _tangential_force(vt, gamma_t, mu, fn)
+                gx -= ft * ny
+                gy += ft * nx
+                if rotation:
+                    ti += ai * ft
+                    torque[j] += aj * ft
+            fx += gx
+            fy += gy
+            force[j, 0] -= gx
+            force[j, 1] -= gy
+        force[i, 0] += fx
+        force[i, 1] += fy
+        if rotation:
+            torque[i] += ti
+    return status, bad_i, bad_j, worst
+
+
+
+@numba.njit(inline="always", cache=True)
+def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length, dt, gx, gy,
+            Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps, nbr, friction, rotation,
+            damping):
+    """See :func:`make_advance`; inlined into each variant, where the flags are constants."""
+    use_vel = damping or friction
+    N = pos.shape[0]
+    h = 0.5 * dt
+    start = np.empty(n + 1, dtype=np.int64)
+    ref = np.empty((n, 2))
+    force = np.empty((N, 2))
+    torque = np.empty(N)
+    vp = np.zeros((N, 2))
+    wp = np.zeros(N)
+    lim2 = (0.5 * skin) ** 2
+    n_builds = 0
+    need = True
+    status = OK
+    bad_i = -1
+    bad_j = -1
+    worst = 0.0
+    max_disp = 0.0
+    done = 0
+    for step in range(nsteps):
+        # kick and drift
+        d2max = 0.0
+        for i in range(n):
+            for c in range(2):
+                vh = vel[i, c] + h * acc[i, c]
+                vel[i, c] = vh
+                pos[i, c] += dt * vh
+                if use_vel:
+                    # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
+                    vp[i, c] = vh + h * (2.0 * acc[i, c] - accp[i, c])
+                    accp[i, c] = acc[i, c]
+            if rotation:
+                wh = spin[i] + h * ang[i]
+                spin[i] = wh
+                if use_vel:
+                    wp[i] = wh + h * (2.0 * ang[i] - angp[i])
+                    angp[i] = ang[i]
+            if not need:
+                ddx = pos[i, 0] - ref[i, 0]
+                ddy = pos[i, 1] - ref[i, 1]
+                d2 = ddx * ddx + ddy * ddy
+                if d2 > d2max:
+                    d2max = d2
+        if d2max > max_disp:
+            max_disp = d2max
+        # neighbour list: rebuilt before any sphere has moved skin/2
+        if need or d2max > lim2:
+            while True:
+                count = build_verlet(pos, radii, n, length, skin, max_rows, start, nbr)
+                if count <= nbr.size:
+                    break
+                nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
+            for i in range(n):
+                ref[i, 0] = pos[i, 0]
+                ref[i, 1] = pos[i, 1]
+            n_builds += 1
+            need = False
+        # forces at the new positions and predicted velocities
+        if use_vel:
+            st, bi, bj, wv = forces(pos, vp, wp, radii, n, length, Y, nu, A, mu, gamma_t,
+                                    max_overlap, start, nbr, force, torque, dt, friction, rotation,
+                                    damping)
+        else:
+            st, bi, bj, wv = forces(pos, vel, spin, radii, n, length, Y, nu, A, mu,
+                                    gamma_t, max_overlap, start, nbr, force, torque, dt, friction,
+                                    rotation, damping)
+        # second kick
+        for i in range(n):
+            a0 = force[i, 0] * inv_m[i] + gx
+            a1 = force[i, 1] * inv_m[i] + gy
+            acc[i, 0] = a0
+            acc[i, 1] = a1
+            vel[i, 0] += h * a0
+            vel[i, 1] += h * a1
+            if rotation:
+                ang[i] = torque[i] * inv_I[i]
+                spin[i] += h * ang[i]
+        done = step + 1
+        if st != OK:
+            status, bad_i, bad_j, worst = st, bi, bj, wv
+            break
+    if status == OK:
+        for i in range(n):
+            if not (np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1])
+                    and np.isfinite(vel[i, 0]) and np.isfinite(vel[i, 1])
+                    and np.isfinite(spin[i])):
+                status = NOT_FINITE
+                bad_i = i
+                break
+    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
+
+
+
 @lru_cache(maxsize=None)
 def make_forces(friction: bool, rotation: bool, damping: bool):
     """The compiled force routine for one choice of terms.
@@ -89,96 +282,17 @@ def make_forces(friction: bool, rotation: bool, damping: bool):
     (N,) [N m] and returns ``(status, i, j, xi_over_r)`` (the worst overlap if
     it exceeds ``max_overlap``).
     """
-    # the laws live in collide.contact; as closure variables their code is part
-    # of numba's cache key, so regenerating them invalidates the cache
-    normal_force = numba.njit(contact.normal_force_clipped, inline="always")
-    tangential_force = numba.njit(contact.tangential_force, inline="always")
-    hertz_kappa = numba.njit(contact.hertz_kappa, inline="always")
-    effective_radius = numba.njit(contact.effective_radius, inline="always")
-    use_vel = damping or friction
-    onset = True
+    friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
 
+    # a closure over three constants only: numba compiles and caches one variant per
+    # combination, with the unused terms removed
     @numba.njit(cache=True)
-    def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
-               start, nbr, force, torque, dt):
-        force[:, :] = 0.0
-        torque[:] = 0.0
-        status = OK
-        worst = max_overlap
-        bad_i = -1
-        bad_j = -1
-        for i in range(n):
-            xi_ = pos[i, 0]
-            yi_ = pos[i, 1]
-            ri = radii[i]
-            fx = 0.0
-            fy = 0.0
-            ti = 0.0
-            if use_vel:
-                vxi = vel[i, 0]
-                vyi = vel[i, 1]
-                wi = spin[i] if rotation else 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                dx = periodic_dx(pos[j, 0] - xi_, length)
-                dy = pos[j, 1] - yi_
-                rs = ri + radii[j]
-                r2 = dx * dx + dy * dy
-                if r2 >= rs * rs:
-                    continue
-                r = np.sqrt(r2)
-                comp = rs - r
-                nx = dx / r
-                ny = dy / r
-                rj = radii[j]
-                if comp > worst * min(ri, rj):
-                    worst = comp / min(ri, rj)
-                    status = OVERLAP
-                    bad_i = i
-                    bad_j = j
-                kappa = hertz_kappa(Y, nu, Y, nu, effective_radius(ri, rj))
-                if use_vel:
-                    dvx = vxi - vel[j, 0]
-                    dvy = vyi - vel[j, 1]
-                if damping:
-                    xd = dvx * nx + dvy * ny
-                    fn = normal_force(comp, xd, kappa, A)
-                    if onset and xd > 0.0 and comp < (1.0 + 1e-6) * xd * dt:
-                        # first step in contact (the contact began phi*dt ago)
-                        xs = xd * dt
-                        fd = normal_force(xs, xd, kappa, A) - normal_force(xs, 0.0, kappa, 0.0)
-                        fn -= hurwitz_zeta_m12(min(comp / xs, 1.0)) * fd
-                        if fn < 0.0:
-                            fn = 0.0
-                else:
-                    fn = normal_force(comp, 0.0, kappa, 0.0)
-                gx = -fn * nx
-                gy = -fn * ny
-                if friction:
-                    vt = -dvx * ny + dvy * nx
-                    if rotation:
-                        # lever arms to the contact point, the middle of the overlap:
-                        # they add up to the distance, so angular momentum is conserved
-                        ai = ri - 0.5 * comp
-                        aj = rj - 0.5 * comp
-                        vt += wi * ai + spin[j] * aj
-                    ft = tangential_force(vt, gamma_t, mu, fn)
-                    gx -= ft * ny
-                    gy += ft * nx
-                    if rotation:
-                        ti += ai * ft
-                        torque[j] += aj * ft
-                fx += gx
-                fy += gy
-                force[j, 0] -= gx
-                force[j, 1] -= gy
-            force[i, 0] += fx
-            force[i, 1] += fy
-            if rotation:
-                torque[i] += ti
-        return status, bad_i, bad_j, worst
+    def forces_variant(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
+                       start, nbr, force, torque, dt):
+        return forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
+                      start, nbr, force, torque, dt, friction, rotation, damping)
 
-    return forces
+    return forces_variant
 
 
 @lru_cache(maxsize=None)
@@ -198,97 +312,14 @@ def make_advance(friction: bool, rotation: bool, damping: bool):
     smaller radius) or ``NOT_FINITE``; on failure the arrays hold the failed
     step and the caller discards them.
     """
-    forces = make_forces(friction, rotation, damping)
-    use_vel = damping or friction
+    friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
 
     @numba.njit(cache=True)
-    def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length, dt, gx, gy,
-                Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps, nbr):
-        N = pos.shape[0]
-        h = 0.5 * dt
-        start = np.empty(n + 1, dtype=np.int64)
-        ref = np.empty((n, 2))
-        force = np.empty((N, 2))
-        torque = np.empty(N)
-        vp = np.zeros((N, 2))
-        wp = np.zeros(N)
-        lim2 = (0.5 * skin) ** 2
-        n_builds = 0
-        need = True
-        status = OK
-        bad_i = -1
-        bad_j = -1
-        worst = 0.0
-        max_disp = 0.0
-        done = 0
-        for step in range(nsteps):
-            # kick and drift
-            d2max = 0.0
-            for i in range(n):
-                for c in range(2):
-                    vh = vel[i, c] + h * acc[i, c]
-                    vel[i, c] = vh
-                    pos[i, c] += dt * vh
-                    if use_vel:
-                        # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
-                        vp[i, c] = vh + h * (2.0 * acc[i, c] - accp[i, c])
-                        accp[i, c] = acc[i, c]
-                if rotation:
-                    wh = spin[i] + h * ang[i]
-                    spin[i] = wh
-                    if use_vel:
-                        wp[i] = wh + h * (2.0 * ang[i] - angp[i])
-                        angp[i] = ang[i]
-                if not need:
-                    ddx = pos[i, 0] - ref[i, 0]
-                    ddy = pos[i, 1] - ref[i, 1]
-                    d2 = ddx * ddx + ddy * ddy
-                    if d2 > d2max:
-                        d2max = d2
-            if d2max > max_disp:
-                max_disp = d2max
-            # neighbour list: rebuilt before any sphere has moved skin/2
-            if need or d2max > lim2:
-                while True:
-                    count = build_verlet(pos, radii, n, length, skin, max_rows, start, nbr)
-                    if count <= nbr.size:
-                        break
-                    nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
-                for i in range(n):
-                    ref[i, 0] = pos[i, 0]
-                    ref[i, 1] = pos[i, 1]
-                n_builds += 1
-                need = False
-            # forces at the new positions and predicted velocities
-            if use_vel:
-                st, bi, bj, wv = forces(pos, vp, wp, radii, n, length, Y, nu, A, mu, gamma_t,
-                                        max_overlap, start, nbr, force, torque, dt)
-            else:
-                st, bi, bj, wv = forces(pos, vel, spin, radii, n, length, Y, nu, A, mu,
-                                        gamma_t, max_overlap, start, nbr, force, torque, dt)
-            # second kick
-            for i in range(n):
-                a0 = force[i, 0] * inv_m[i] + gx
-                a1 = force[i, 1] * inv_m[i] + gy
-                acc[i, 0] = a0
-                acc[i, 1] = a1
-                vel[i, 0] += h * a0
-                vel[i, 1] += h * a1
-                if rotation:
-                    ang[i] = torque[i] * inv_I[i]
-                    spin[i] += h * ang[i]
-            done = step + 1
-            if st != OK:
-                status, bad_i, bad_j, worst = st, bi, bj, wv
-                break
-        if status == OK:
-            for i in range(n):
-                if not (np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1])
-                        and np.isfinite(vel[i, 0]) and np.isfinite(vel[i, 1])
-                        and np.isfinite(spin[i])):
-                    status = NOT_FINITE
-                    bad_i = i
-                    break
-        return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
+    def advance_variant(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length,
+                        dt, gx, gy, Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps,
+                        nbr):
+        return advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length,
+                       dt, gx, gy, Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps,
+                       nbr, friction, rotation, damping)
 
-    return advance
+    return advance_variant

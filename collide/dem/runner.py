@@ -155,8 +155,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     scene : Scene
     duration : float, optional
         Simulated time to reach, counted from t = 0 [s]; default ``scene.duration``;
-        rounded to a whole number of output intervals (of ``round(output_interval/dt)``
-        steps each; up, unless within 1e-3 of an interval).
+        rounded up to a whole number of output intervals, each of
+        ``round(output_interval / dt)`` steps.
         Calling again on the same folder with a longer duration extends the run.
     out : str or Path, optional
         Results folder (created; see the module docstring). ``None``: keep
@@ -190,9 +190,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     steps_per_output = max(1, int(round(scene.output_interval / dt)))
     outputs_per_ckpt = max(1, int(round(scene.checkpoint_interval / (steps_per_output * dt))))
     # runs end on an output: duration is rounded up to the output grid
-    outputs = duration / (steps_per_output * dt)
-    outputs = round(outputs) if abs(outputs - round(outputs)) < 1e-3 else int(np.ceil(outputs))
-    total_steps = int(outputs) * steps_per_output
+    outputs = int(np.ceil(duration / scene.output_interval * (1 - 1e-9)))
+    total_steps = outputs * steps_per_output
     arrays = Arrays.of(scene)
     masses = contact.sphere_mass(scene.material.rho, scene.radii)
     bin_width = 0.2 * float(np.mean(scene.radii))
@@ -268,6 +267,7 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
                               "{postfix}]")
     stats = {}
     cap = None
+    advance(scene, state, 0, dt, arrays=arrays)  # compile or load the kernel outside the clock
     wall = 0.0
     steps0 = state.step
     try:

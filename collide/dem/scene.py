@@ -55,8 +55,8 @@ def _array(name, value, shape_tail, n=None):
     if arr.size == 0:
         arr = arr.reshape((0,) + shape_tail)
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
-        raise ValueError(f"{name} has shape {arr.shape}: must be (n,{','.join(map(str, shape_tail))})"
-                         .replace(",)", ")"))
+        want = "(n, 2)" if shape_tail else "(n,)"
+        raise ValueError(f"{name} has shape {arr.shape}: must be {want}")
     if n is not None and arr.shape[0] != n:
         raise ValueError(f"{name} has {arr.shape[0]} rows: must have one per particle ({n})")
     if arr.size:

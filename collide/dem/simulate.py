@@ -8,7 +8,6 @@ returns the state ``nsteps`` steps later (a new object; the input is left alone)
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -326,4 +325,3 @@ def total_energy(scene: Scene, state: State) -> float:
     return trans + rot + elastic_energy(scene, state) + grav
 
 
-del math

@@ -27,7 +27,8 @@ import math
 
 import numpy as np
 
-__all__ = ["HEADER", "pair_coeff_lines", "write_data", "tangential_factor", "weight_overlap", "fmt"]
+__all__ = ["HEADER", "pair_coeff_lines", "write_data", "tangential_factor", "weight_overlap",
+           "fmt"]
 
 #: the deck's preamble: SI units, finite spheres, ghost velocities for the granular pair
 HEADER = """\
@@ -107,7 +108,10 @@ def tangential_factor(gamma_t: float, A: float, reduced_modulus: float, r_eff: f
     :math:`x_\\gamma \\eta_{n0} m^{\\rm eff}\\sqrt{R^{\\rm eff}\\delta}
     = x_\\gamma A\\,\\frac{Y}{1-\\nu^2}\\sqrt{R^{\\rm eff}\\delta}`, so
 
-    .. math:: x_\\gamma = \\gamma_t \\Big/ \\Big(A \\frac{Y}{1-\\nu^2}\\sqrt{R^{\\rm eff}\\delta_{\\rm ref}}\\Big)
+    .. math::
+
+        x_\\gamma = \\gamma_t \\Big/ \\Big(A \\frac{Y}{1-\\nu^2}
+                  \\sqrt{R^{\\rm eff}\\delta_{\\rm ref}}\\Big)
 
     matches it at :math:`\\delta = \\delta_{\\rm ref}`; it is larger above and smaller
     below (as :math:`\\sqrt{\\delta/\\delta_{\\rm ref}}`). x_gamma is invariant under the

@@ -124,7 +124,8 @@ def read_lammps_dump(path, dt: float | None = None) -> LammpsDump:
             raise ValueError(f"dt = None is invalid for {path}: the dump has no TIME item")
         head, body = fr["ATOMS"]
         fr_names = head.split()[1:]
-        data = np.loadtxt(body.splitlines(), ndmin=2) if body.strip() else np.zeros((0, len(fr_names)))
+        data = np.loadtxt(body.splitlines(), ndmin=2) if body.strip() \
+            else np.zeros((0, len(fr_names)))
         order = np.argsort(data[:, fr_names.index("id")], kind="stable")
         data = data[order]
         fr_ids = data[:, fr_names.index("id")].astype(np.int64)

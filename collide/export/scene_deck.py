@@ -12,6 +12,20 @@ The deck reproduces our 2D chute of spheres (Pöschel, Salueña & Schwager 2001)
   tangential linear_nohistory x_gamma mu limit_damping`` (:mod:`collide.export.deck`);
   eta_n0 per pair of size classes (:mod:`collide.export.classes`);
 - SI units; a dump of the free spheres at every output time of the scene.
+
+What differs from :func:`collide.dem.run` (measured in tests/test_export_agreement.py):
+
+- the viscous branch of the tangential force: LAMMPS's ``linear_nohistory`` damping is
+  x_gamma eta_n0 m_eff sqrt(R_eff delta), ours the constant gamma_t; x_gamma matches them
+  at the static overlap of a mean sphere under its own weight (the Coulomb cap
+  mu F_n is the same in both);
+- the effective A of a contact, within ``tolerance`` (size classes);
+- the torque arm, R_i - delta/2 in LAMMPS, R_i in ours;
+- the integrator: ``fix nve/sphere`` feeds the half-step velocity to the damping and
+  friction (first order in dt), ours a predicted one (second order).
+
+Without friction and with one class per sphere the two engines integrate the same
+equations: their trajectories agree to O(dt).
 """
 
 from __future__ import annotations
@@ -26,7 +40,7 @@ import numpy as np
 from .. import _generated as gen
 from .. import _validate as check
 from .classes import SizeClasses, damping_table, size_classes
-from .deck import HEADER, fmt, pair_coeff_lines, tangential_factor, weight_overlap, write_data
+from .deck import HEADER, fmt, pair_coeff_lines, write_data
 
 __all__ = ["lammps", "LammpsExport", "DECK", "DATA", "DUMP", "timestep_for"]
 
@@ -40,7 +54,7 @@ class LammpsExport:
     folder: Path
     classes: SizeClasses  #: the size classes (atom types 1..K; the base is type K+1)
     a_error: float  #: worst |A_eff/A - 1| of any contact (free-free or free-base)
-    x_gamma: float  #: linear_nohistory factor; LAMMPS's gamma_t equals ours at ``tangential_overlap``
+    x_gamma: float  #: linear_nohistory factor: LAMMPS's gamma_t is ours at ``tangential_overlap``
     tangential_overlap: float  #: delta_ref [m]
     dt: float  #: time step [s] (divides the output interval)
     n_steps: int
@@ -59,21 +73,22 @@ class LammpsExport:
         return self.classes.n_classes
 
 
-def timestep_for(scene) -> float:
-    """The scene's step: ``scene.dt``, else :func:`collide.dem.suggest_timestep`.
+def timestep_for(scene, dt: float | None = None) -> float:
+    """The step bound of an export: ``dt``, else ``scene.dt``, else the DEM's suggestion.
 
-    Without the DEM package (not yet importable), tau_c/50 of the stiffest pair at
-    ``scene.impact_speed``, with tau_c = 2.94 (m_eff/kappa)^(2/5) g^(-1/5) the elastic
-    Hertz duration.
+    Uses :func:`collide.dem.resolve_timestep`, which also refuses a step above tau_c/20
+    (a naively scaled scene that kept a fixed dt, say) with a ValueError. Where
+    :mod:`collide.dem` cannot be imported: tau_c/50 of the two smallest spheres at
+    ``scene.impact_speed``, tau_c = 2.94 (m_eff/kappa)^(2/5) g^(-1/5) (elastic Hertz).
     """
-    if scene.dt is not None:
-        return float(scene.dt)
     try:
-        from ..dem.simulate import suggest_timestep
+        from ..dem.simulate import resolve_timestep
     except ImportError:
-        suggest_timestep = None
-    if suggest_timestep is not None:
-        return float(suggest_timestep(scene))
+        resolve_timestep = None
+    if resolve_timestep is not None:
+        return float(resolve_timestep(scene, dt))
+    if dt is not None or scene.dt is not None:
+        return float(check.positive("dt", scene.dt if dt is None else dt))
     r = float(np.min(scene.radii))
     mat = scene.material
     kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r / 2)
@@ -84,15 +99,28 @@ def timestep_for(scene) -> float:
 
 def _tangential(scene, mat):
     """x_gamma and delta_ref: our gamma_t matched at the overlap of a mean sphere
-    resting on another under its own weight, delta_w = (m G / kappa)^(2/3)."""
+    resting on another under its own weight, delta_w = (m G / kappa)^(2/3).
+
+    Computed through the dimensionless load P = m G / (kappa R_eff^(3/2)), so that
+    under a faithful scaling by a power of 4 (alpha = 16, 1/16: every factor a power of
+    2) x_gamma is bit-for-bit the original's and the scaled run repeats its arithmetic.
+    """
     if not scene.friction or scene.mu == 0.0:
         return 0.0, 0.0
-    r = float(np.mean(scene.radii))
-    kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r / 2)
-    weight = gen.sphere_mass(mat.rho, r) * (scene.gravity if scene.gravity > 0 else 9.81)
-    delta = weight_overlap(kappa, weight)
+    r_eff = float(np.mean(scene.radii)) / 2
+    kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r_eff)
+    weight = gen.sphere_mass(mat.rho, 2 * r_eff) * (scene.gravity if scene.gravity > 0 else 9.81)
+    load = weight / (kappa * r_eff * math.sqrt(r_eff))  # invariant under similarity
+    delta = r_eff * load ** (2.0 / 3.0)  # = weight_overlap(kappa, weight)
     A = mat.A if (scene.damping and mat.A) else 0.0
-    return tangential_factor(scene.gamma_t, A, mat.reduced_modulus, r / 2, delta), delta
+    if scene.gamma_t == 0.0:
+        return 0.0, delta
+    if not A > 0:
+        raise ValueError(f"damping = {scene.damping!r} is invalid with friction and gamma_t = "
+                         f"{scene.gamma_t!r} > 0: LAMMPS scales the tangential damping by "
+                         "the normal viscoelastic damping, which needs A > 0")
+    # gamma_t / (A Y/(1-nu^2) sqrt(R_eff delta)), sqrt(R_eff delta) = R_eff load^(1/3)
+    return scene.gamma_t / (A * mat.reduced_modulus * r_eff * load ** (1.0 / 3.0)), delta
 
 
 def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = None,
@@ -114,9 +142,10 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     duration : float, optional
         Simulated time [s]; default ``scene.duration``.
     dt : float, optional
-        Upper bound on the step [s]; default :func:`timestep_for`. The step used is the
-        largest one <= dt that divides ``scene.output_interval``, so dumps fall exactly
-        on the scene's output times.
+        Upper bound on the step [s]; default ``scene.dt``, else the DEM's suggestion
+        (:func:`timestep_for`). The step used is the largest one <= dt that divides
+        ``scene.output_interval``, so dumps fall exactly on the scene's output times;
+        run our DEM with the returned ``dt`` for identical steps.
 
     Returns
     -------
@@ -127,10 +156,11 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     folder = Path(folder)
     mat = scene.material
     duration = scene.duration if duration is None else check.nonnegative("duration", duration)
-    dt_max = timestep_for(scene) if dt is None else check.positive("dt", dt)
+    dt_max = timestep_for(scene, dt)
     output_every = max(1, math.ceil(scene.output_interval / dt_max * (1 - 1e-12)))
     step = scene.output_interval / output_every
-    n_steps = int(round(duration / step))
+    # as collide.dem.run: the run ends on an output, the duration rounded up to one
+    n_steps = int(math.ceil(duration / scene.output_interval - 1e-9)) * output_every
 
     A = mat.A if scene.damping else 0.0
     classes = size_classes(scene.masses, tolerance=tolerance, n_classes=n_classes)
@@ -152,7 +182,8 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     vel = np.zeros((n + nb, 3))
     vel[:n, :2] = scene.velocities
     spin = np.zeros((n + nb, 3))
-    spin[:n, 2] = scene.spins
+    if scene.rotation:  # without rotation our kernel ignores the spins; LAMMPS would not
+        spin[:n, 2] = scene.spins
     types = np.concatenate([classes.index + 1, np.full(nb, K + 1)])
     r_max = float(rad.max())
     box = ((0.0, L), (float((pos[:, 1] - rad).min() - r_max),
@@ -185,8 +216,9 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
              (f"fix             base_fixed base freeze" if nb else ""),
              f"fix             move free {integrate}",
              "fix             flat all enforce2d",
-             (f"fix             grav free gravity {fmt(scene.gravity)} vector {fmt(g[0] / scene.gravity)}"
-              f" {fmt(g[1] / scene.gravity)} 0.0" if scene.gravity > 0 else ""),
+             (f"fix             grav free gravity {fmt(scene.gravity)} vector "
+              f"{fmt(g[0] / scene.gravity)} {fmt(g[1] / scene.gravity)} 0.0"
+              if scene.gravity > 0 else ""),
              "",
              f"thermo          {output_every}",
              "thermo_style    custom step time atoms ke",

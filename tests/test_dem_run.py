@@ -1,0 +1,143 @@
+"""Runs, results folders, checkpoints and resume, failure handling, observables, CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from collide.dem import (SimulationError, chute_scene, collision_time, density_profile,
+                         load_frames, load_series, run, steady_state, time_averaged_profiles)
+from collide.dem import runner as runner_module
+from collide.dem.observe import disc_area_below, granular_temperature
+
+
+@pytest.fixture(scope="module")
+def small():
+    # 0.05 s simulated in outputs of 0.01 s and checkpoints every 0.02 s
+    return chute_scene(n_particles=60, length=1.0, seed=5, duration=0.05, output_interval=0.01,
+                       checkpoint_interval=0.02)
+
+
+def _same_state(a, b):
+    for f in ("positions", "velocities", "spins", "accelerations", "previous_accelerations"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+
+
+def test_run_writes_folder_and_resume_is_exact(small, tmp_path):
+    whole = run(small, progress=False)
+    assert whole.folder is None and whole.frames.times.size == whole.series["t"].size == 6
+    out = tmp_path / "r"
+    first = run(small, 0.03, out=out, progress=False)
+    assert first.state.time == pytest.approx(0.03, rel=1e-3)
+    for name in ("scene.json", "version.json", "checkpoint.npz", "series.npz", "summary.json"):
+        assert (out / name).exists(), name
+    assert json.loads((out / "version.json").read_text())["collide"]
+    second = run(small, out=out, progress=False)
+    assert second.resumed_from == pytest.approx(first.state.time)
+    _same_state(second.state, whole.state)
+    np.testing.assert_array_equal(load_series(out)["t"], whole.series["t"])
+    fr = load_frames(out)
+    np.testing.assert_array_equal(fr.times, whole.frames.times)
+    np.testing.assert_array_equal(fr.positions, whole.frames.positions)
+
+
+def test_interrupted_run_loses_at_most_one_checkpoint(small, tmp_path, monkeypatch):
+    whole = run(small, progress=False)
+    out = tmp_path / "r"
+    real, calls = runner_module.advance, {"n": 0}
+
+    def flaky(*args, **kw):
+        calls["n"] += 1
+        if calls["n"] == 5:  # interrupted at t = 0.04 s (after warm-up and 3 outputs)
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(runner_module, "advance", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        run(small, out=out, progress=False)
+    monkeypatch.setattr(runner_module, "advance", real)
+    with np.load(out / "checkpoint.npz") as f:
+        t_ckpt = float(f["time"])
+    assert t_ckpt > 0.03 - small.checkpoint_interval  # lost less than one interval
+    again = run(small, out=out, progress=False)
+    _same_state(again.state, whole.state)
+    np.testing.assert_array_equal(load_frames(out).times, whole.frames.times)
+
+
+def test_resume_refuses_another_scene(small, tmp_path):
+    run(small, 0.01, out=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="different scene"):
+        run(small.replace(mu=0.2), out=tmp_path, progress=False)
+
+
+def test_too_large_step_refused_and_overlap_stops_the_run(tmp_path):
+    s = chute_scene(n_particles=20, length=1.0, seed=1, output_interval=0.002,
+                    checkpoint_interval=0.004)
+    s = s.replace(velocities=np.tile([0.0, -30.0], (s.n, 1)))
+    tau = collision_time(s)
+    with pytest.raises(ValueError, match=r"dt = .* must be <= tau_c/20 = .*tau_c = "):
+        run(s, 0.1, dt=tau / 4, progress=False)
+    with pytest.raises(SimulationError, match=r"overlap at t = .*max_overlap"):
+        run(s, 0.1, out=tmp_path, dt=tau, force=True, progress=False)
+    failure = json.loads((tmp_path / "failure.json").read_text())
+    with np.load(tmp_path / "checkpoint.npz") as f:
+        assert float(f["time"]) < failure["time"]  # the last good checkpoint is kept
+    assert (tmp_path / "failed_state.npz").exists()
+
+
+def test_density_profile_of_one_disc_and_its_total_area():
+    """Against the exact chord: phi(z) -> 2 sqrt(R^2 - (z - y)^2) / L in thin bins, and
+    the profile integrates to the total disc area / L."""
+    R, y, L = 0.05, 0.2, 2.0
+    z, phi = density_profile([[0.3, y]], [R], L, bin_width=1e-4, height=0.4)
+    chord = 2 * np.sqrt(np.clip(R**2 - (z - y) ** 2, 0, None)) / L
+    inner = np.abs(z - y) < 0.9 * R
+    np.testing.assert_allclose(phi[inner], chord[inner], rtol=1e-4)
+    rng = np.random.default_rng(0)
+    pos = np.column_stack([rng.uniform(0, L, 50), rng.uniform(0.1, 1.0, 50)])
+    r = rng.uniform(0.04, 0.06, 50)
+    z, phi = density_profile(pos, r, L, base_level=0.05, bin_width=0.01, height=1.2)
+    assert phi.sum() * 0.01 * L == pytest.approx(np.pi * np.sum(r**2), rel=1e-12)
+    assert disc_area_below(10.0, 0.0, 1.0) == pytest.approx(np.pi)
+
+
+def test_profiles_temperature_and_steady_state(small):
+    res = run(small, progress=False)
+    prof = time_averaged_profiles(res.frames, bin_width=0.01, height=1.0, t_min=0.02)
+    assert prof.n_frames == 4 and prof.solid_fraction.max() > 0.3
+    # a uniform translation adds no temperature
+    p, v, m = res.frames.positions[-1], res.frames.velocities[-1], res.frames.masses
+    t0 = granular_temperature(p, v, m, bin_width=0.01)
+    assert granular_temperature(p, v + [3.0, 1.0], m, bin_width=0.01) == pytest.approx(t0)
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 10, 200)
+    noise = rng.normal(0, 1.0, t.size)
+    assert steady_state(t, 50 + noise, 5.0).steady
+    assert not steady_state(t, 50 + 2.0 * t + noise, 5.0).steady
+
+
+def test_cli_chute_json_and_resume(tmp_path, capsys):
+    from collide.cli import main
+
+    args = ["chute", "--particles", "30", "--duration", "0.02", "--out", str(tmp_path),
+            "--output-interval", "0.005", "--no-progress", "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["time"] == pytest.approx(0.02, rel=1e-3) and first["resumed_from"] is None
+    assert main(args[:4] + ["0.04"] + args[5:]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["resumed_from"] == pytest.approx(first["time"])
+    assert main(["chute", "--particles", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "n_particles = 0 is invalid" in capsys.readouterr().err
+
+
+def test_scene_validation_names_the_parameter():
+    with pytest.raises(ValueError, match="polydispersity = 1.5 is invalid"):
+        chute_scene(polydispersity=1.5)
+    with pytest.raises(ValueError, match="slope_deg = 90.0 is invalid"):
+        chute_scene(n_particles=10, slope_deg=90.0)
+    s = chute_scene(n_particles=10)
+    with pytest.raises(ValueError, match="radii has 3 rows"):
+        s.replace(radii=[0.05, 0.05, 0.05])
+    with pytest.raises(ValueError, match="gamma_t = -1.0 is invalid"):
+        s.replace(gamma_t=-1.0)
