@@ -52,6 +52,11 @@ def reference_sample():
     return b, e
 
 
+def _maxerr(e, ref):
+    err = np.abs(np.asarray(e) - ref)
+    return float("inf") if not np.all(np.isfinite(err)) else float(err.max())
+
+
 def timed(fn, repeat=3):
     best = np.inf
     for _ in range(repeat):
@@ -77,13 +82,15 @@ def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat):
     for tol in tols:
         r = jnp.asarray(tol)
         outs = [single(b, r, r) for b in bj]
-        e = np.array([float(o["e"]) for o in outs])
+        e = np.array([float(o["e"]) if bool(o["ok"]) else np.nan for o in outs])
         t_single = timed(lambda: [single(b, r, r)["e"] for b in bj], repeat) / len(bj)
         out = batch(bb, r, r)
         eb = np.asarray(out["e"])
         t_batch = timed(lambda: batch(bb, r, r)["e"], repeat) / bb.size
-        rows.append({"tol": tol, "err_single": float(np.abs(e - e_ref).max()),
-                     "time_single": t_single, "err_batch": float(np.abs(eb - e_batch).max()),
+        ok = np.asarray(out["ok"])
+        eb = np.where(ok, eb, np.nan)  # a missed event counts as an infinite error
+        rows.append({"tol": tol, "err_single": _maxerr(e, e_ref),
+                     "time_single": t_single, "err_batch": _maxerr(eb, e_batch),
                      "time_batch": t_batch, "ok": bool(np.all(out["ok"]))})
         print(f"  diffrax {solver:8s} tol {tol:.0e}: single {rows[-1]['err_single']:.1e} "
               f"{t_single * 1e6:9.1f} us | batch {rows[-1]['err_batch']:.1e} "
@@ -109,8 +116,11 @@ def _scipy_one(b, method, tol):
         return (b * v + 1.25 * y * abs(y)) / (1 + b)
 
     force.terminal, force.direction = True, -1
-    s2 = solve_ivp(rhs, (s1.t_events[0][0], 1e12), u, method=method, rtol=tol, atol=tol,
+    # sigma_end <= 2.51 for the force end (see collide/ode.py): a missed event is a failure
+    s2 = solve_ivp(rhs, (s1.t_events[0][0], 10.0), u, method=method, rtol=tol, atol=tol,
                    events=force)
+    if not s2.t_events[0].size:
+        return np.nan
     y, v = s2.y_events[0][0]
     return -v
 
@@ -121,7 +131,7 @@ def bench_scipy(method, tols, b_ref, e_ref, max_seconds):
         t = time.perf_counter()
         e = np.array([_scipy_one(b, method, tol) for b in b_ref])
         dt = (time.perf_counter() - t) / len(b_ref)
-        rows.append({"tol": tol, "err": float(np.abs(e - e_ref).max()), "time": dt})
+        rows.append({"tol": tol, "err": _maxerr(e, e_ref), "time": dt})
         print(f"  scipy {method:6s} tol {tol:.0e}: {rows[-1]['err']:.1e} {dt * 1e6:10.1f} us",
               flush=True)
         if dt * len(b_ref) > max_seconds:
@@ -162,7 +172,7 @@ def bench_closed_forms(b_ref, e_ref, n):
 
 def at_error(rows, err_key, time_key, target=1e-10):
     """Time per value at error ``target``, log-log interpolated (None if not reached)."""
-    pts = sorted((r[err_key], r[time_key]) for r in rows if r[err_key] > 0)
+    pts = sorted((r[err_key], r[time_key]) for r in rows if 0 < r[err_key] < np.inf)
     for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
         if e0 <= target <= e1:
             w = (np.log(target) - np.log(e0)) / (np.log(e1) - np.log(e0))

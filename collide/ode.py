@@ -19,7 +19,7 @@ dtau = 2 y dsigma,
 
 a polynomial system: the start (y = 0, v = 1) and the geometric end (y = 0,
 v = -e) are ordinary points, no square root is ever taken, and x = y^2 >= 0.
-Both ends are events located by a Newton root find on the dense output:
+Both ends are events located by a bisection root find on the dense output:
 
 * ``end="force"``: the normal force b sqrt(x) v + (5/4) x^{3/2} = y (b v + (5/4) y^2)
   first falls to zero (Schwager & Pöschel 2008); ``b v + (5/4) y^2`` crosses zero
@@ -61,6 +61,11 @@ DEFAULT_RTOL = 1e-12
 DEFAULT_ATOL = 1e-12
 _MAX_STEPS = 1 << 18
 _SIGMA_MAX = 1e15  # events end the solve; this only bounds the interval
+# The force end comes at sigma <= 2.51 for every b (b = 0 is the latest; e.g. 0.95 at
+# b = 1e3). Bounding its interval turns a missed event into a cheap failure (ok = False):
+# at loose tolerances (rtol >~ 1e-5) and b >~ 300 an explicit solver's trajectory runs
+# along the force-free manifold b v + (5/4) y^2 ~ 0 without crossing it.
+_SIGMA_MAX_FORCE = 10.0
 
 # The laws, lowered from their symbolic derivation (no law is typed here).
 _ARGS = (symbolic.y_reg, symbolic.v, symbolic.b)
@@ -107,9 +112,12 @@ def _end_conds(end):
 
 
 def _solve_phase(solver, s0, state0, b, cond, rtol, atol, saveat, max_steps):
-    root = optx.Newton(rtol=1e-13, atol=1e-14)
+    # Bisection, not Newton: where the force crosses zero slowly (large b) the
+    # Newton step is dominated by rounding and never meets its step-size test.
+    root = optx.Bisection(rtol=1e-13, atol=1e-14)
+    s_max = _SIGMA_MAX_FORCE if cond is _cond_force else _SIGMA_MAX
     return dfx.diffeqsolve(
-        dfx.ODETerm(_vector_field), solver, t0=s0, t1=_SIGMA_MAX, dt0=None, y0=state0, args=b,
+        dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=b,
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
         event=dfx.Event(cond, root_finder=root), saveat=saveat, max_steps=max_steps,
         throw=False)
@@ -123,6 +131,7 @@ def _solve_one(b, end, solver_name, rtol, atol, max_steps):
     s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
     mid = jax.tree.map(lambda a: a[-1], s1.ys)
+    mid = (mid[0], jnp.zeros_like(mid[1]), mid[2], mid[3])  # v = 0 exactly
     s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
     y, v, tau, dis = (a[-1] for a in s2.ys)
@@ -209,6 +218,7 @@ def _compiled_trajectory(end, solver_name, rtol, atol, n):
         s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
                           save, _MAX_STEPS)
         mid = jax.tree.map(lambda a: a[-1], s1.ys)
+        mid = (mid[0], jnp.zeros_like(mid[1]), mid[2], mid[3])  # v = 0 exactly
         s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol, save,
                           _MAX_STEPS)
         s_mid, s_end = s1.ts[-1], s2.ts[-1]

@@ -67,6 +67,9 @@ def size_of(quick=False, full=False) -> str:
     return "quick" if quick else ("full" if full else "default")
 
 
+#: overlap guard of the original and the correctly scaled scenes (fraction of the radius)
+MAX_OVERLAP = 0.1
+
 #: initial-position perturbation of the replicas (seed > 0), in mean diameters
 REPLICA_JITTER = 1e-3
 
@@ -88,6 +91,7 @@ def original_scene(size: str, seed: int = 0):
     sc = chute_scene(p["n_particles"], length=p["length"], seed=0, duration=p["duration"],
                      output_interval=p["output_interval"],
                      checkpoint_interval=p["checkpoint_interval"])
+    sc = sc.replace(max_overlap=MAX_OVERLAP)  # pinned: not whatever chute_scene defaults to
     if seed:
         d = 2.0 * float(np.mean(sc.radii))
         rng = np.random.default_rng(seed)
@@ -143,19 +147,25 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
     _refresh_fingerprint(folder, scene)
     t0 = time.perf_counter()
     failure, steady, resumed_from, speed = None, None, None, None
-    try:
-        res = run(scene, scene.duration, folder, progress=progress,
-                  steady_window=0.5 * scene.duration)
-        dt, t_end, steps, series = res.dt, res.state.time, res.state.step, res.series
-        steady = None if res.steady is None else res.steady.as_dict()
-        resumed_from, speed = res.resumed_from, res.particle_steps_per_second
-        stepped = resumed_from is None or resumed_from < t_end - 1e-12
-    except SimulationError as exc:
-        failure = str(exc)
+    done = _finished(folder, scene)
+    if done is not None:  # finished (or stopped) before: read back, do not call run()
         series = load_series(folder)
-        dt, t_end = scene.dt, float(series["t"][-1])
-        steps = int(round(t_end / dt))
-        stepped = not old.get("stopped")
+        dt, t_end = done["dt"], float(series["t"][-1])
+        steps, failure, stepped = done["step"], done["failure"], False
+    else:
+        try:
+            res = run(scene, scene.duration, folder, progress=progress,
+                      steady_window=0.5 * scene.duration)
+            dt, t_end, steps, series = res.dt, res.state.time, res.state.step, res.series
+            steady = None if res.steady is None else res.steady.as_dict()
+            resumed_from, speed = res.resumed_from, res.particle_steps_per_second
+            stepped = resumed_from is None or resumed_from < t_end - 1e-12
+        except SimulationError as exc:
+            failure = str(exc)
+            series = load_series(folder)
+            dt, t_end = scene.dt, float(series["t"][-1])
+            steps = int(round(t_end / dt))
+            stepped = True
     wall = time.perf_counter() - t0
     record = {
         "case": case.__dict__, "size": size, "folder": str(folder),
@@ -171,6 +181,30 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
     }
     record_path.write_text(json.dumps(record, indent=1))
     return {"record": record, "series": series, "scene": scene, "folder": folder}
+
+
+def _finished(folder: Path, scene):
+    """``{"dt", "step", "failure"}`` if the folder holds this scene's run to its end
+    (or a run stopped by a SimulationError), else None."""
+    from collide.dem import load_checkpoint
+
+    ck = folder / "checkpoint.npz"
+    if not ck.is_file() or not (folder / "series.npz").is_file():
+        return None
+    stored = json.loads((folder / "scene.json").read_text())
+    if stored.get("fingerprint") != scene.fingerprint():
+        return None
+    state, meta = load_checkpoint(folder)
+    dt = float(meta["dt"])
+    steps_per_output = max(1, int(round(scene.output_interval / dt)))
+    total = int(math.ceil(scene.duration / (steps_per_output * dt) - 1e-9)) * steps_per_output
+    fail = folder / "failure.json"
+    if state.step >= total:
+        return {"dt": dt, "step": state.step, "failure": None}
+    if fail.is_file():
+        return {"dt": dt, "step": state.step,
+                "failure": json.loads(fail.read_text()).get("error")}
+    return None
 
 
 def _refresh_fingerprint(folder: Path, scene) -> None:
@@ -196,6 +230,10 @@ def _refresh_fingerprint(folder: Path, scene) -> None:
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(stored, indent=1))
         tmp.replace(path)
+    else:  # a run of another scene (the code changed): keep it aside, start afresh
+        stale = folder.with_name(f"{folder.name}.stale-{time.strftime('%Y%m%d-%H%M%S')}")
+        folder.rename(stale)
+        print(f"[fig2] {folder} held a run of a different scene: moved to {stale.name}")
 
 
 def _tau_c(scene) -> float:

@@ -171,8 +171,15 @@ def summarise(prof, geometry, records, size):
         s = c["scalars"][q]
         return bool(np.sign(s["difference"]) == sign and abs(s["z"]) > 2.0)
 
-    steady = {k: {"kinetic_energy": e["steady"]["kinetic_energy"]["steady"],
-                  "mean_height": e["steady"]["mean_height"]["steady"]} for k, e in prof.items()}
+    # the verdict is the test on the mean height (the first moment of the density profile,
+    # what Fig. 2 is about); the kinetic-energy test is reported beside it
+    steady = {k: {"verdict": e["steady"]["mean_height"]["steady"],
+                  "kinetic_energy": e["steady"]["kinetic_energy"]["steady"],
+                  "mean_height": e["steady"]["mean_height"]["steady"],
+                  "kinetic_energy_relative_drift": e["steady"]["kinetic_energy"]["trend"]
+                  / e["steady"]["kinetic_energy"]["mean"],
+                  "mean_height_relative_drift": e["steady"]["mean_height"]["trend"]
+                  / e["steady"]["mean_height"]["mean"]} for k, e in prof.items()}
     checks = {
         "block_errors_cover_replica_difference": bool(d_seed <= 2.0 * sig),
         "correct_scaling_collapses": bool(collapse_metric <= noise),
@@ -185,16 +192,12 @@ def summarise(prof, geometry, records, size):
         "naive49_more_dilute_than_naive16":
             bool(n49["scalars"]["bulk_solid_fraction"]["value"]
                  < n16["scalars"]["bulk_solid_fraction"]["value"]),
-        "original_steady": all(steady[k]["kinetic_energy"] and steady[k]["mean_height"]
-                               for k in seeds),
-        "correct_runs_steady": all(steady[k]["kinetic_energy"] and steady[k]["mean_height"]
+        "original_steady": all(steady[k]["verdict"] for k in seeds),
+        "correct_runs_steady": all(steady[k]["verdict"]
                                    for k in ("correct_alpha1_16", "correct_alpha16")),
-        "naive16_steady": bool(steady["naive_alpha16"]["kinetic_energy"]
-                               and steady["naive_alpha16"]["mean_height"]),
-        "naive1_16_steady": bool(steady["naive_alpha1_16"]["kinetic_energy"]
-                                 and steady["naive_alpha1_16"]["mean_height"]),
-        "naive49_not_steady": not (steady["naive_alpha49"]["kinetic_energy"]
-                                   and steady["naive_alpha49"]["mean_height"]),
+        "naive16_steady": bool(steady["naive_alpha16"]["verdict"]),
+        "naive1_16_steady": bool(steady["naive_alpha1_16"]["verdict"]),
+        "naive49_not_steady": not steady["naive_alpha49"]["verdict"],
     }
     return {
         "size": size, "geometry": geometry,
@@ -255,9 +258,9 @@ def plot(prof, summary, out, size):
     axes[1].set_title("relaxation (grey: averaging window)", fontsize=9)
     lines = []
     for k, v in summary["steady_state"].items():
-        ok = v["kinetic_energy"] and v["mean_height"]
-        lines.append(f"{prof[k]['case'].label}: {'steady' if ok else 'NOT steady'}")
-    axes[2].text(0.02, 0.98, "steady-state test (KE and mean height,\nsecond half of each run):\n"
+        lines.append(f"{prof[k]['case'].label}: {'steady' if v['verdict'] else 'NOT steady'}"
+                     f" (KE test: {'pass' if v['kinetic_energy'] else 'fail'})")
+    axes[2].text(0.02, 0.98, "steady-state test on the mean height,\nsecond half of each run:\n"
                  + "\n".join(lines), transform=axes[2].transAxes, va="top", fontsize=6,
                  bbox=dict(facecolor="white", alpha=0.8, lw=0))
     axes[2].set_yscale("log")
@@ -309,6 +312,11 @@ def main(out_dir=None, quick=False, full=False, progress=True) -> dict:
     return {"summary": summary, "profiles": prof}
 
 
+def _verdict(v) -> str:
+    return (f"{'steady' if v['verdict'] else 'NOT steady'} ({'pass' if v['kinetic_energy'] else 'fail'}"
+            f", {v['kinetic_energy_relative_drift']:+.0%})")
+
+
 def markdown(s) -> str:
     """The summary as a Markdown table (for the README)."""
     n = s["noise"]
@@ -316,18 +324,18 @@ def markdown(s) -> str:
              f"(max of 2σ from block errors, {2 * n['sigma']:.4f}, and the original-replica "
              f"difference, {n['seed_to_seed_D']:.4f}); collapse metric "
              f"{s['collapse_metric']:.4f} = {s['collapse_over_noise']:.2f} × noise.", "",
-             "| run | D (RMS Δφ) | D / noise | bulk φ (Δ, z) | h95 [m] (Δ, z) | steady (KE / height) |",
+             "| run | D (RMS Δφ) | D / noise | bulk φ (Δ, z) | h95 [m] (Δ, z) | steady: height test (KE test, KE drift) |",
              "|---|---|---|---|---|---|"]
     o = s["original_scalars"]
     st = s["steady_state"]
     lines.append(f"| original | — | — | {o['bulk_solid_fraction']:.4f} | {o['h95']:.3f} | "
-                 f"{st['original_seed0']['kinetic_energy']} / {st['original_seed0']['mean_height']} |")
+                 f"{_verdict(st['original_seed0'])} |")
     for k, c in s["comparisons"].items():
         b, h = c["scalars"]["bulk_solid_fraction"], c["scalars"]["h95"]
         lines.append(f"| {k} | {c['D']:.4f} | {c['D_over_noise']:.2f} | {b['value']:.4f} "
                      f"({b['difference']:+.4f}, {b['z']:+.1f}) | {h['value']:.3f} "
                      f"({h['difference']:+.3f}, {h['z']:+.1f}) | "
-                     f"{st[k]['kinetic_energy']} / {st[k]['mean_height']} |")
+                     f"{_verdict(st[k])} |")
     stopped = {k: r["stopped"] for k, r in s["runs"].items() if r.get("stopped")}
     for k, msg in stopped.items():
         lines.append(f"\n{k} stopped early: {msg}")
@@ -347,8 +355,8 @@ def _print(s):
               f"bulk phi {sc['bulk_solid_fraction']['value']:.4f} "
               f"({sc['bulk_solid_fraction']['difference']:+.4f}, z={sc['bulk_solid_fraction']['z']:+.1f})  "
               f"h95 {sc['h95']['value']:.3f} m ({sc['h95']['difference']:+.3f}, z={sc['h95']['z']:+.1f})")
-    print("  steady (KE, mean height): " + ", ".join(
-        f"{k}: {v['kinetic_energy']}/{v['mean_height']}" for k, v in s["steady_state"].items()))
+    print("  steady (verdict = mean-height test; KE test): " + ", ".join(
+        f"{k}: {v['verdict']}/{v['kinetic_energy']}" for k, v in s["steady_state"].items()))
     print("  checks: " + ", ".join(f"{k}={v}" for k, v in s["checks"].items()))
 
 

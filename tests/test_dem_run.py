@@ -23,6 +23,17 @@ def _same_state(a, b):
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
 
 
+def test_folder_profiles(small, tmp_path):
+    from collide.dem import folder_profiles
+
+    res = run(small, out=tmp_path, progress=False)
+    prof = folder_profiles(tmp_path, t_min=0.02)
+    direct = time_averaged_profiles(res.frames, bin_width=0.2 * small.radii.mean(),
+                                    height=prof.height[-1] + 0.1 * small.radii.mean(),
+                                    t_min=0.02)
+    np.testing.assert_array_equal(prof.solid_fraction, direct.solid_fraction)
+
+
 def test_run_writes_folder_and_resume_is_exact(small, tmp_path):
     whole = run(small, progress=False)
     assert whole.folder is None and whole.frames.times.size == whole.series["t"].size == 6
@@ -83,6 +94,8 @@ def test_too_large_step_refused_and_overlap_stops_the_run(tmp_path):
     with np.load(tmp_path / "checkpoint.npz") as f:
         assert float(f["time"]) < failure["time"]  # the last good checkpoint is kept
     assert (tmp_path / "failed_state.npz").exists()
+    with pytest.raises(SimulationError, match="not finite at t = "):
+        run(s.replace(gravity=1e308), 0.1, dt=tau / 50, progress=False)
 
 
 def test_density_profile_of_one_disc_and_its_total_area():
@@ -113,6 +126,7 @@ def test_profiles_temperature_and_steady_state(small):
     t = np.linspace(0, 10, 200)
     noise = rng.normal(0, 1.0, t.size)
     assert steady_state(t, 50 + noise, 5.0).steady
+    assert res.steady is not None
     assert not steady_state(t, 50 + 2.0 * t + noise, 5.0).steady
 
 
@@ -141,3 +155,18 @@ def test_scene_validation_names_the_parameter():
         s.replace(radii=[0.05, 0.05, 0.05])
     with pytest.raises(ValueError, match="gamma_t = -1.0 is invalid"):
         s.replace(gamma_t=-1.0)
+
+
+def test_scene_json_round_trip_and_package_exports():
+    import collide
+    from collide.dem import scene_from_dict, scene_to_dict
+
+    s = collide.scale(chute_scene(n_particles=10, seed=3), 1 / 16)
+    back = scene_from_dict(json.loads(json.dumps(scene_to_dict(s))))
+    np.testing.assert_array_equal(back.positions, s.positions)
+    assert back.material == s.material and back.gamma_t == s.gamma_t
+    assert back.fingerprint() == s.fingerprint()
+    assert s.replace(duration=99.0).fingerprint() == s.fingerprint()  # run length only
+    assert s.replace(mu=0.3).fingerprint() != s.fingerprint()
+    assert collide.chute_scene is chute_scene and collide.Scene is type(s)
+    assert collide.suggest_timestep(s) > 0

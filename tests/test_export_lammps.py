@@ -32,12 +32,17 @@ def test_literature_values():
     np.testing.assert_allclose(res["duration"], [1.69e-3, 1.07e-3, 6.8e-4, 4.3e-4], rtol=0.02)
 
 
-@pytest.mark.parametrize("radius_2", [0.05, 0.1])
-def test_two_spheres_match_force_end_restitution(radius_2):
+STIFF = CHUTE.replace(name="stiff", Y=3.2e10, nu=0.3, rho=7000.0)  # same A, other E, nu, rho
+
+
+@pytest.mark.parametrize("material_2, radius_2", [(CHUTE, 0.05), (CHUTE, 0.1), (STIFF, 0.03)])
+def test_two_spheres_match_force_end_restitution(material_2, radius_2):
     """1e-4 over 0.01 .. 10 m/s: the step error of nve/sphere is O(dt) (damping sees the
-    half-step velocity), about 4e-6 at the default 4000 steps per collision."""
-    res = two_sphere_restitution(SPEEDS, CHUTE, 0.05, radius_2=radius_2)
-    ours = restitution_for(SPEEDS, CHUTE, 0.05, CHUTE, radius_2, end="force", method="ode")
+    half-step velocity), about 4e-6 at the default 4000 steps per collision. Two
+    materials go in as 2 E_eff with nu = 0 (collide.export.collisions)."""
+    res = two_sphere_restitution(SPEEDS, CHUTE, 0.05, material_2, radius_2)
+    ours = restitution_for(SPEEDS, CHUTE, 0.05, material_2, radius_2, end="force",
+                           method="ode")
     np.testing.assert_allclose(res["e"], ours, atol=1e-4, rtol=0)
     assert np.all(np.diff(res["e"]) < 0)  # e falls with impact speed (b grows as g^(1/5))
 

@@ -191,8 +191,7 @@ def test_fig2_quick_naive_deviations(chute_out):
     assert prof["naive_alpha16"]["scalars"]["bulk_solid_fraction"] \
         < prof["original_seed0"]["scalars"]["bulk_solid_fraction"] - 0.05
     # alpha = 49 for twice the time: no steady state
-    assert not s["steady_state"]["naive_alpha49"]["kinetic_energy"] \
-        or not s["steady_state"]["naive_alpha49"]["mean_height"]
+    assert not s["steady_state"]["naive_alpha49"]["verdict"]
     assert s["checks"]["naive49_not_steady"]
     assert s["checks"]["naive16_more_dilute"] and s["checks"]["naive16_thicker"]
 

@@ -14,8 +14,8 @@ step), :mod:`.runner` (runs, checkpoints, results folders), :mod:`.observe`
 (profiles, temperature, steady state).
 """
 
-from .observe import (Frames, Profiles, SteadyState, density_profile, granular_temperature,
-                      load_frames, load_scene, load_series, steady_state,
+from .observe import (Frames, Profiles, SteadyState, density_profile, folder_profiles,
+                      granular_temperature, load_frames, load_scene, load_series, steady_state,
                       time_averaged_profiles, velocity_profile)
 from .runner import RunResult, code_version, load_checkpoint, run, summary
 from .scene import GRAVITY, Scene, chute_scene, default_gamma_t, scene_from_dict, scene_to_dict
@@ -32,6 +32,7 @@ __all__ = [
     "run", "RunResult", "summary", "code_version", "load_checkpoint",
     # observables
     "Frames", "Profiles", "SteadyState", "density_profile", "velocity_profile",
-    "granular_temperature", "time_averaged_profiles", "steady_state", "load_frames",
+    "granular_temperature", "time_averaged_profiles", "folder_profiles", "steady_state",
+    "load_frames",
     "load_series", "load_scene",
 ]

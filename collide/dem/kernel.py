@@ -69,6 +69,11 @@ OK, OVERLAP, NOT_FINITE = 0, 1, 2
 STATUS = {OK: "ok", OVERLAP: "overlap", NOT_FINITE: "not finite"}
 
 
+#: LLVM may evaluate pow(x, 1/2) and pow(x, 3/2) of the generated laws with sqrt
+#: ("approximate functions" only: no reassociation, NaN and infinities kept).
+_FASTMATH = {"afn"}
+
+
 @numba.njit(inline="always", cache=True)
 def hurwitz_zeta_m12(a):
     """Hurwitz zeta(-1/2, a) for 0 < a <= 1 (to ~1e-9): 8 terms and Euler-Maclaurin."""
@@ -99,7 +104,7 @@ def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
     force[:, :] = 0.0
     torque[:] = 0.0
     status = OK
-    worst = max_overlap
+    worst = 0.0
     bad_i = -1
     bad_j = -1
     for i in range(n):
@@ -129,9 +134,10 @@ def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
             rj = radii[j]
             if comp > worst * min(ri, rj):
                 worst = comp / min(ri, rj)
-                status = OVERLAP
-                bad_i = i
-                bad_j = j
+                if worst > max_overlap:
+                    status = OVERLAP
+                    bad_i = i
+                    bad_j = j
             kappa = _hertz_kappa(Y, nu, Y, nu, _effective_radius(ri, rj))
             if use_vel:
                 dvx = vxi - vel[j, 0]
@@ -185,7 +191,7 @@ def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length
     N = pos.shape[0]
     h = 0.5 * dt
     start = np.empty(n + 1, dtype=np.int64)
-    ref = np.empty((n, 2))
+    ref = pos[:n].copy()
     force = np.empty((N, 2))
     torque = np.empty(N)
     vp = np.zeros((N, 2))
@@ -202,6 +208,7 @@ def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length
     for step in range(nsteps):
         # kick and drift
         d2max = 0.0
+        bad = -1
         for i in range(n):
             for c in range(2):
                 vh = vel[i, c] + h * acc[i, c]
@@ -217,13 +224,19 @@ def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length
                 if use_vel:
                     wp[i] = wh + h * (2.0 * ang[i] - angp[i])
                     angp[i] = ang[i]
-            if not need:
-                ddx = pos[i, 0] - ref[i, 0]
-                ddy = pos[i, 1] - ref[i, 1]
-                d2 = ddx * ddx + ddy * ddy
-                if d2 > d2max:
-                    d2max = d2
-        if d2max > max_disp:
+            ddx = pos[i, 0] - ref[i, 0]
+            ddy = pos[i, 1] - ref[i, 1]
+            d2 = ddx * ddx + ddy * ddy
+            if d2 > d2max:
+                d2max = d2
+            if not d2 < 1e200:  # NaN or infinite: stop before building lists on it
+                bad = i
+        if bad >= 0:
+            status = NOT_FINITE
+            bad_i = bad
+            done = step + 1
+            break
+        if d2max > max_disp and not need:
             max_disp = d2max
         # neighbour list: rebuilt before any sphere has moved skin/2
         if need or d2max > lim2:
@@ -258,8 +271,10 @@ def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length
                 ang[i] = torque[i] * inv_I[i]
                 spin[i] += h * ang[i]
         done = step + 1
+        if wv > worst:
+            worst = wv
         if st != OK:
-            status, bad_i, bad_j, worst = st, bi, bj, wv
+            status, bad_i, bad_j = st, bi, bj
             break
     if status == OK:
         for i in range(n):
@@ -279,14 +294,15 @@ def make_forces(friction: bool, rotation: bool, damping: bool):
 
     ``forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
     start, nbr, force, torque)`` overwrites ``force`` (N, 2) [N] and ``torque``
-    (N,) [N m] and returns ``(status, i, j, xi_over_r)`` (the worst overlap if
-    it exceeds ``max_overlap``).
+    (N,) [N m] and returns ``(status, i, j, xi_over_r)``: the largest compression
+    relative to the smaller radius, and status ``OVERLAP`` with the pair (i, j)
+    when it exceeds ``max_overlap``.
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
 
     # a closure over three constants only: numba compiles and caches one variant per
     # combination, with the unused terms removed
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, fastmath=_FASTMATH)
     def forces_variant(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
                        start, nbr, force, torque, dt):
         return forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
@@ -307,14 +323,15 @@ def make_advance(friction: bool, rotation: bool, damping: bool):
     the previous step, for the velocity predictor). ``nbr`` is the initial
     Verlet storage; it grows when a build needs more room.
 
-    Returns ``(status, steps_done, n_builds, nbr, max_disp, bad_i, bad_j, worst)``:
+    Returns ``(status, steps_done, n_builds, nbr, max_disp, bad_i, bad_j, worst)``
+    (worst: the largest compression / smaller radius seen in the call):
     status is ``OK``, ``OVERLAP`` (a compression beyond ``max_overlap`` of the
     smaller radius) or ``NOT_FINITE``; on failure the arrays hold the failed
     step and the caller discards them.
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, fastmath=_FASTMATH)
     def advance_variant(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length,
                         dt, gx, gy, Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps,
                         nbr):

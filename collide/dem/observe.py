@@ -26,7 +26,8 @@ from .. import _validate as check
 
 __all__ = ["Frames", "Profiles", "SteadyState", "disc_area_below", "density_profile",
            "velocity_profile", "kinetic_energy", "granular_temperature", "time_averaged_profiles",
-           "steady_state", "load_frames", "load_series", "load_scene", "bin_edges"]
+           "steady_state", "load_frames", "load_series", "load_scene", "bin_edges",
+           "folder_profiles"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,3 +302,21 @@ def load_frames(folder, t_min: float | None = None, t_max: float | None = None) 
                 contact.sphere_mass(scene.material.rho, scene.radii), scene.length,
                 scene.base_level)
     return fr.window(t_min, t_max)
+
+
+def folder_profiles(folder, t_min: float | None = None, t_max: float | None = None, *,
+                    bin_width: float | None = None, height: float | None = None) -> Profiles:
+    """Time-averaged profiles of a results folder (the density profile of Fig. 2).
+
+    Defaults: bins of a tenth of the mean diameter, up to the highest sphere top
+    seen in the window. Heights are in metres above the base; to compare a
+    system scaled by alpha with the original, divide them by alpha (and take
+    the window at sqrt(alpha) times the original's times).
+    """
+    fr = load_frames(folder, t_min, t_max)
+    if fr.times.size == 0:
+        raise ValueError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: no frame of "
+                         f"{str(folder)!r} lies in the window")
+    w = 0.2 * float(np.mean(fr.radii)) if bin_width is None else bin_width
+    top = float(np.max(fr.positions[..., 1]) - fr.base_level + fr.radii.max())
+    return time_averaged_profiles(fr, bin_width=w, height=top if height is None else height)

@@ -6,8 +6,9 @@ Results folder (one per run, DESIGN.md)::
     version.json        collide version, git commit, Python/NumPy/numba versions
     checkpoint.npz      the last good state (written atomically), step, dt, counters
     series.npz          time series at every output: t, kinetic_translational,
-                        kinetic_rotational, temperature, mean_vx, mean_height [s, J, J,
-                        m^2/s^2, m/s, m]
+                        kinetic_rotational, temperature, mean_vx, mean_height,
+                        max_compression [s, J, J, m^2/s^2, m/s, m, 1] (the last: largest
+                        xi / min(R_i, R_j) since the previous output)
     frames/frames_KKKKK.npz   the frames of checkpoint interval K: times, positions,
                         velocities, spins (mobile spheres, x wrapped into [0, length))
     summary.json        written when a run call ends: dt, steps, wall time, speed,
@@ -45,7 +46,7 @@ __all__ = ["run", "RunResult", "code_version", "load_checkpoint"]
 _STATE_FIELDS = ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
                  "previous_accelerations", "previous_angular_accelerations")
 _SERIES = ("t", "kinetic_translational", "kinetic_rotational", "temperature", "mean_vx",
-           "mean_height")
+           "mean_height", "max_compression")
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +132,7 @@ def load_checkpoint(folder) -> tuple[State, dict]:
     return state, meta
 
 
-def _sample(scene, arrays, state, masses, bin_width):
+def _sample(scene, state, masses, bin_width, max_compression):
     pos = state.positions.copy()
     pos[:, 0] -= scene.length * np.floor(pos[:, 0] / scene.length)
     frame = (state.time, pos, state.velocities, state.spins)
@@ -141,7 +142,7 @@ def _sample(scene, arrays, state, masses, bin_width):
     temp = observe.granular_temperature(pos, state.velocities, masses, scene.base_level,
                                         bin_width=bin_width)
     row = (state.time, ke_t, ke_r, temp, float(np.average(state.velocities[:, 0], weights=masses)),
-           float(np.average(pos[:, 1], weights=masses)) - scene.base_level)
+           float(np.average(pos[:, 1], weights=masses)) - scene.base_level, max_compression)
     return frame, row
 
 
@@ -171,8 +172,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         Continue from the folder's checkpoint (same scene and dt required);
         ``False`` refuses a folder that already holds one.
     steady_window : float, optional
-        Window of the kinetic-energy steady-state test [s]; default a quarter
-        of the duration.
+        Window of the kinetic-energy steady-state test [s]; default the last
+        quarter of the duration (at least three outputs).
 
     Returns
     -------
@@ -231,7 +232,7 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         state = initial_state(scene)
     frames_mem, pending = [], []
     if state.step == 0 and not series:
-        frame, row = _sample(scene, arrays, state, masses, bin_width)
+        frame, row = _sample(scene, state, masses, bin_width, 0.0)
         pending.append(frame)
         series.append(row)
 
@@ -289,7 +290,7 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
             wall += time.perf_counter() - t0
             cap = stats.get("capacity")
             if state.step % steps_per_output == 0:
-                frame, row = _sample(scene, arrays, state, masses, bin_width)
+                frame, row = _sample(scene, state, masses, bin_width, stats["max_compression"])
                 pending.append(frame)
                 series.append(row)
             if state.step % (steps_per_output * outputs_per_ckpt) == 0 \
@@ -315,7 +316,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
                                 scene.radii, masses, scene.length, scene.base_level)
     else:
         frames = observe.load_frames(folder)
-    window = steady_window if steady_window is not None else 0.25 * max(duration, dt)
+    window = steady_window if steady_window is not None else \
+        max(0.25 * duration, 2.5 * steps_per_output * dt)
     steady = None
     t = series_d["t"]
     if (t >= t[-1] - window).sum() >= 3:

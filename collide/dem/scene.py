@@ -110,7 +110,10 @@ class Scene:
         Verlet-list skin [m]: pairs closer than R_i + R_j + skin are listed;
         default 0.1 mean diameter.
     max_overlap : float
-        A compression beyond this fraction of the smaller radius stops the run.
+        A compression beyond this fraction of the smaller radius stops the run
+        (default 0.25: the original chute reaches 0.015, naive scaling by 16 and
+        49 makes the material relatively softer and reaches 0.09 and 0.15; a
+        step that is too large overshoots far beyond).
     friction, rotation, damping : bool
         Which terms the compiled step contains: tangential force, integration of
         the spins (and torques), viscoelastic normal damping (A).
@@ -138,7 +141,7 @@ class Scene:
     checkpoint_interval: float = quantity(T=1, default=2.0)
     impact_speed: float = quantity(L=1, T=-1, default=1.0)
     skin: float | None = quantity(L=1, default=None)
-    max_overlap: float = quantity(default=0.1)
+    max_overlap: float = quantity(default=0.25)
     friction: bool = label(default=True)
     rotation: bool = label(default=True)
     damping: bool = label(default=True)

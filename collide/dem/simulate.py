@@ -190,7 +190,8 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     Raises :class:`SimulationError` on an overlap beyond ``scene.max_overlap``
     of the smaller radius or a non-finite state (``state`` stays valid).
     ``stats``, if given, receives ``n_builds`` (neighbour-list builds),
-    ``capacity`` (its final size) and ``max_displacement`` [m].
+    ``capacity`` (its final size), ``max_displacement`` [m] (largest move of a
+    sphere between two builds) and ``max_compression`` (largest xi / min(R_i, R_j)).
     """
     dt = check.positive("dt", dt)
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 0:
@@ -207,7 +208,7 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
         p["skin"], p["max_overlap"], _max_rows(scene), nsteps, nbr)
     if stats is not None:
         stats.update(n_builds=int(n_builds), capacity=int(nbr.size),
-                     max_displacement=float(max_disp))
+                     max_displacement=float(max_disp), max_compression=float(worst))
     n = scene.n
     rest = dict(velocities=vel[:n], spins=spin[:n], accelerations=acc[:n],
                 angular_accelerations=ang[:n], previous_accelerations=accp[:n],

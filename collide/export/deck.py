@@ -27,8 +27,7 @@ import math
 
 import numpy as np
 
-__all__ = ["HEADER", "pair_coeff_lines", "write_data", "tangential_factor", "weight_overlap",
-           "fmt"]
+__all__ = ["HEADER", "pair_coeff_lines", "write_data", "tangential_factor", "fmt"]
 
 #: the deck's preamble: SI units, finite spheres, ghost velocities for the granular pair
 HEADER = """\
@@ -126,9 +125,3 @@ def tangential_factor(gamma_t: float, A: float, reduced_modulus: float, r_eff: f
                          "linear_nohistory scales the tangential damping by the normal "
                          "viscoelastic damping, so it needs A > 0")
     return gamma_t / denom
-
-
-def weight_overlap(kappa: float, weight: float) -> float:
-    """Static Hertz overlap (F/kappa)^(2/3) [m] of a contact carrying ``weight`` [N]."""
-    return (weight / kappa) ** (2.0 / 3.0)
-

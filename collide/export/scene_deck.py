@@ -40,7 +40,7 @@ import numpy as np
 from .. import _generated as gen
 from .. import _validate as check
 from .classes import SizeClasses, damping_table, size_classes
-from .deck import HEADER, fmt, pair_coeff_lines, write_data
+from .deck import HEADER, fmt, pair_coeff_lines, tangential_factor, write_data
 
 __all__ = ["lammps", "LammpsExport", "DECK", "DATA", "DUMP", "timestep_for"]
 
@@ -111,16 +111,9 @@ def _tangential(scene, mat):
     kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r_eff)
     weight = gen.sphere_mass(mat.rho, 2 * r_eff) * (scene.gravity if scene.gravity > 0 else 9.81)
     load = weight / (kappa * r_eff * math.sqrt(r_eff))  # invariant under similarity
-    delta = r_eff * load ** (2.0 / 3.0)  # = weight_overlap(kappa, weight)
+    delta = r_eff * load ** (2.0 / 3.0)  # = (weight / kappa)^(2/3)
     A = mat.A if (scene.damping and mat.A) else 0.0
-    if scene.gamma_t == 0.0:
-        return 0.0, delta
-    if not A > 0:
-        raise ValueError(f"damping = {scene.damping!r} is invalid with friction and gamma_t = "
-                         f"{scene.gamma_t!r} > 0: LAMMPS scales the tangential damping by "
-                         "the normal viscoelastic damping, which needs A > 0")
-    # gamma_t / (A Y/(1-nu^2) sqrt(R_eff delta)), sqrt(R_eff delta) = R_eff load^(1/3)
-    return scene.gamma_t / (A * mat.reduced_modulus * r_eff * load ** (1.0 / 3.0)), delta
+    return tangential_factor(scene.gamma_t, A, mat.reduced_modulus, r_eff, delta), delta
 
 
 def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = None,
