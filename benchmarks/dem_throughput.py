@@ -18,10 +18,11 @@ same number of steps at the same dt:
   class, ``tangential linear_nohistory``, ``limit_damping``, ``fix nve/sphere``,
   ``fix enforce2d``), serial ``lmp``, timed by its ``Loop time``.
 
-Speeds are mobile-sphere steps per wall second (the base spheres, about 10 %
-more atoms, are not integrated by either engine). The best of ``--repeats``
-runs counts for each engine, as the machine is shared. Timings are printed,
-never asserted.
+Speeds are mobile-sphere steps per second (the base spheres, about 10 % more
+atoms, are not integrated by either engine), in wall time and in CPU time
+(ours: ``time.process_time``; LAMMPS: ``Loop time`` times its "% CPU use"):
+on a shared machine the CPU-time ratio is the fairer one. The best of
+``--repeats`` runs counts for each engine. Timings are printed, never asserted.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -76,29 +78,32 @@ def settled_scene(n: int, settle: float):
 def time_collide(scene, dt, steps, repeats):
     st = initial_state(scene)
     advance(scene, st, 10, dt)  # warm-up: load the compiled kernel
-    best = np.inf
+    wall, cpu = np.inf, np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         advance(scene, st, steps, dt)
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def time_lammps(scene, dt, steps, repeats, workdir):
     from collide.export import lammps, run_lammps
 
     s = scene.replace(output_interval=steps * dt)  # dumps at the start and the end only
-    best, info = np.inf, None
+    wall, cpu, info = np.inf, np.inf, None
     for k in range(repeats):
         exp = lammps(s, Path(workdir) / f"n{scene.n}", duration=steps * dt, dt=dt)
         if k == 0:
             info = {"dt": exp.dt, "n_steps": exp.n_steps, "size_classes": exp.n_classes,
                     "A_error": exp.a_error}
         run = run_lammps(exp.folder)
-        best = min(best, run.loop_time)
         if run.steps != exp.n_steps:
             raise RuntimeError(f"LAMMPS ran {run.steps} steps, expected {exp.n_steps}")
-    return best, info
+        use = re.search(r"([\d.]+)% CPU use", run.log)
+        wall = min(wall, run.loop_time)
+        cpu = min(cpu, run.loop_time * (float(use.group(1)) / 100 if use else 1.0))
+    return wall, cpu, info
 
 
 def main(argv=None):
@@ -124,25 +129,33 @@ def main(argv=None):
             print(f"compile ({k}{', empty numba cache' if k == 'cold' else ''}): import + scene + "
                   f"initial forces {c[k]['import_and_setup_s']:.2f} s, first step "
                   f"{c[k]['first_step_s']:.2f} s")
-    print(f"{'N':>6} {'steps':>7} {'dt [s]':>10} {'collide [ps/s]':>15} {'LAMMPS [ps/s]':>14} "
-          f"{'ratio':>6}  size classes, A error")
+    print("particle-steps per second (mobile spheres), wall time | CPU time")
+    print(f"{'N':>6} {'steps':>7} {'dt [s]':>10} {'collide':>9} {'LAMMPS':>9} {'ratio':>6} | "
+          f"{'collide':>9} {'LAMMPS':>9} {'ratio':>6}  size classes, A error")
     with tempfile.TemporaryDirectory() as work:
         for n in args.sizes:
             steps = max(200, int(args.steps * 1000 / n))
             scene, dt = settled_scene(n, args.settle)
-            ours = time_collide(scene, dt, steps, args.repeats)
+            ours, ours_cpu = time_collide(scene, dt, steps, args.repeats)
             row = {"n": n, "n_base": scene.n_base, "steps": steps, "dt": dt,
-                   "collide_s": ours, "collide_particle_steps_per_s": n * steps / ours}
+                   "collide_s": ours, "collide_cpu_s": ours_cpu,
+                   "collide_particle_steps_per_s": n * steps / ours,
+                   "collide_particle_steps_per_cpu_s": n * steps / ours_cpu}
+            line = (f"{n:>6} {steps:>7} {dt:>10.3e} {n * steps / ours:>9.3g} ")
             if use_lammps:
-                theirs, info = time_lammps(scene, dt, steps, args.repeats, work)
-                row.update(lammps_s=theirs, lammps_particle_steps_per_s=n * steps / theirs,
-                           ratio=theirs / ours, lammps=info)
+                theirs, theirs_cpu, info = time_lammps(scene, dt, steps, args.repeats, work)
+                row.update(lammps_s=theirs, lammps_cpu_s=theirs_cpu,
+                           lammps_particle_steps_per_s=n * steps / theirs,
+                           lammps_particle_steps_per_cpu_s=n * steps / theirs_cpu,
+                           ratio=theirs / ours, ratio_cpu=theirs_cpu / ours_cpu, lammps=info)
+                line += (f"{n * steps / theirs:>9.3g} {theirs / ours:>6.2f} | "
+                         f"{n * steps / ours_cpu:>9.3g} {n * steps / theirs_cpu:>9.3g} "
+                         f"{theirs_cpu / ours_cpu:>6.2f}  {info['size_classes']}, "
+                         f"{info['A_error']:.1e}")
+            else:
+                line += f"{'-':>9} {'-':>6} | {n * steps / ours_cpu:>9.3g}"
             results["sizes"].append(row)
-            lam = (f"{row['lammps_particle_steps_per_s']:>14.3g} {row['ratio']:>6.2f}  "
-                   f"{info['size_classes']}, {info['A_error']:.1e}") if use_lammps else \
-                f"{'-':>14} {'-':>6}"
-            print(f"{n:>6} {steps:>7} {dt:>10.3e} {row['collide_particle_steps_per_s']:>15.3g} "
-                  + lam, flush=True)
+            print(line, flush=True)
     if not use_lammps:
         print("LAMMPS (lmp) not found or disabled: only collide was timed")
     if args.json:

@@ -143,7 +143,8 @@ def main(argv=None):
 
         fig, ax = plt.subplots(figsize=(6, 4))
         for key, (z, phi, sig) in profs.items():
-            ax.plot(z / (2 * r), phi, label=key, lw=2 if key in ("ours", "lammps") else 1)
+            style = "-." if "naive" in key else ("--" if "_a" in key else "-")
+            ax.plot(z / (2 * r), phi, style, label=key, lw=2 if key in ("ours", "lammps") else 1)
             ax.fill_between(z / (2 * r), phi - 3 * sig, phi + 3 * sig, alpha=0.15)
         ax.set_xlabel("height above base / mean diameter (scaled back by 1/alpha)")
         ax.set_ylabel("solid fraction")

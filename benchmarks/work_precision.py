@@ -68,8 +68,9 @@ def timed(fn, repeat=3):
 
 def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat):
     rows = []
-    single = ode.tolerance_solver(END, solver, batched=False)
-    batch = ode.tolerance_solver(END, solver, batched=True)
+    # the force end needs < 2000 steps at rtol 1e-13; a capped failure is counted as such
+    single = ode.tolerance_solver(END, solver, batched=False, max_steps=1 << 13)
+    batch = ode.tolerance_solver(END, solver, batched=True, max_steps=1 << 13)
     bj = [jnp.asarray(b) for b in b_ref]
     bb = jnp.asarray(b_batch)
     tol0 = jnp.asarray(tols[0])
@@ -146,11 +147,10 @@ def bench_closed_forms(b_ref, e_ref, n):
     fast.restitution(b[:10], END)  # load the table
     t = timed(lambda: fast.restitution(b, END))
     checks = json.load(open(fast.DATA_PATH.with_name("restitution_reference.json")))["checks"]
-    pts = [(r[0], float(r[3])) for r in checks["rows"] if r[2] == "e"]
     err = {}
     for end in ("force", "geometric"):
-        bs = np.array([p[0] for p, r in zip(pts, checks["rows"]) if r[1] == end])
-        es = np.array([p[1] for p, r in zip(pts, checks["rows"]) if r[1] == end])
+        pts = [(r[0], float(r[3])) for r in checks["rows"] if r[2] == "e" and r[1] == end]
+        bs, es = np.array(pts).T
         err[end] = float(np.abs(fast.restitution(bs, end) - es).max())
     out["fast"] = {"time": t / n, "values_per_s": n / t, "err": max(err.values()),
                    "err_by_end": err, "n": n}
@@ -213,7 +213,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
     args = p.parse_args(argv)
-    tols = [1e-3, 1e-5, 1e-7, 1e-9, 1e-11, 1e-13]
+    tols = [10.0**-k for k in range(3, 14)] if not args.quick else [1e-3, 1e-7, 1e-11, 1e-13]
     n_batch = 10**3 if args.quick else 10**4
     b_ref, e_ref = reference_sample()
     b_batch = np.logspace(-8, 3, n_batch)

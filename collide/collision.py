@@ -192,7 +192,7 @@ def _pair(material_1, radius_1, material_2, radius_2, A):
     p = pair(_material(material_1), radius_1, _material(material_2), radius_2, A=A)
     if p.A is None:
         raise ValueError(f"A = None is invalid: the dissipative constant of "
-                         f"{_material(material_1).name!r} is unknown; pass A= [s] (>= 0)")
+                         f"{_material(material_1).name!r} is unknown; pass A= [s] >= 0 (CLI: --A)")
     return p
 
 

@@ -65,7 +65,7 @@ _SIGMA_MAX = 1e15  # events end the solve; this only bounds the interval
 # b = 1e3). Bounding its interval turns a missed event into a cheap failure (ok = False):
 # at loose tolerances (rtol >~ 1e-5) and b >~ 300 an explicit solver's trajectory runs
 # along the force-free manifold b v + (5/4) y^2 ~ 0 without crossing it.
-_SIGMA_MAX_FORCE = 10.0
+_SIGMA_MAX_FORCE = 10.0  # also bounds the first phase (v = 0 at sigma <= 1.26)
 
 # The laws, lowered from their symbolic derivation (no law is typed here).
 _ARGS = (symbolic.y_reg, symbolic.v, symbolic.b)
@@ -114,8 +114,10 @@ def _end_conds(end):
 def _solve_phase(solver, s0, state0, b, cond, rtol, atol, saveat, max_steps):
     # Bisection, not Newton: where the force crosses zero slowly (large b) the
     # Newton step is dominated by rounding and never meets its step-size test.
-    root = optx.Bisection(rtol=1e-13, atol=1e-14)
-    s_max = _SIGMA_MAX_FORCE if cond is _cond_force else _SIGMA_MAX
+    # Every condition here falls through zero (flip=True: no sign detection, whose
+    # check would fail on lanes of a vmapped batch without an event).
+    root = optx.Bisection(rtol=1e-13, atol=1e-14, flip=True)
+    s_max = _SIGMA_MAX_FORCE if cond in (_cond_force, _cond_vmax) else _SIGMA_MAX
     return dfx.diffeqsolve(
         dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=b,
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
@@ -191,12 +193,12 @@ def solve_scalar(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=
 
 
 @functools.lru_cache(maxsize=None)
-def tolerance_solver(end="force", solver=DEFAULT_SOLVER, batched=True):
+def tolerance_solver(end="force", solver=DEFAULT_SOLVER, batched=True, max_steps=_MAX_STEPS):
     """Jitted ``fn(b, rtol, atol) -> dict`` with the tolerances traced (one compilation
     for all tolerances; used by ``benchmarks/work_precision.py``)."""
 
     def fn(b, rtol, atol):
-        return _solve_one(b, end, solver, rtol, atol, _MAX_STEPS)
+        return _solve_one(b, end, solver, rtol, atol, max_steps)
 
     return jax.jit(jax.vmap(fn, in_axes=(0, None, None)) if batched else fn)
 

@@ -1,8 +1,11 @@
 """Work-precision diagram of the restitution evaluators: time per e(b) against its error.
 
-Reuses ``benchmarks/work_precision.py`` when it provides ``measure(quick=...)``
-(returning ``{"methods": {name: {"seconds_per_eval", "max_abs_error", ...}}}``);
-otherwise measures here with the same ingredients: the mpmath reference
+Runs ``benchmarks/work_precision.py`` (its functions: diffrax solvers single and
+batched over tolerances, scipy ``solve_ivp`` loops, the fast evaluator and the
+published closed forms, against the mpmath reference grid) at a size set here:
+``--quick`` one diffrax and one scipy solver at three tolerances; the default the
+benchmark's own quick set; ``--full`` its full set. ``--quick`` (and any failure of
+the benchmark) makes a smaller measurement here with the same ingredients: the mpmath reference
 (:func:`collide.reference.reference`) on a grid of b, and each evaluator of e(b):
 the shipped fast approximant and the diffrax ODE solve (:func:`collide.restitution`),
 the Padé approximants [1/4], [3/6] of Müller & Pöschel (2011) and the series of
@@ -36,7 +39,57 @@ def _benchmark_module():
         print(f"work_precision: benchmarks/work_precision.py failed to import ({exc}); "
               "measuring here")
         return None
-    return mod if hasattr(mod, "measure") else None
+    need = ("reference_sample", "bench_diffrax", "bench_scipy", "bench_closed_forms", "plot")
+    return mod if all(hasattr(mod, n) for n in need) else None
+
+
+#: (diffrax solvers, scipy methods, tolerances, batch size, closed-form sample, scipy cap [s])
+BENCH_SIZES = {
+    "quick": (["Tsit5"], ["DOP853"], [1e-5, 1e-9, 1e-13], 200, 10**5, 3),
+    "default": (["Tsit5", "Dopri8"], ["DOP853", "LSODA"], [1e-3, 1e-5, 1e-7, 1e-9, 1e-11, 1e-13],
+                10**3, 10**6, 10),
+    "full": (["Tsit5", "Dopri5", "Dopri8", "Kvaerno5"], ["RK45", "DOP853", "LSODA", "Radau"],
+             [1e-3, 1e-5, 1e-7, 1e-9, 1e-11, 1e-13], 10**4, 10**7, 40),
+}
+
+
+def run_benchmark(mod, size):
+    """The benchmark's measurement at ``size`` (its result dict, as its main() builds it)."""
+    solvers, methods, tols, n_batch, n_closed, cap = BENCH_SIZES[size]
+    b_ref, e_ref = mod.reference_sample()
+    b_batch = np.logspace(-8, 3, n_batch)
+    from collide import fast
+
+    e_batch = fast.restitution(b_batch, mod.END)
+    res = {"end": mod.END, "tolerances": tols, "n_batch": n_batch, "n_single": int(b_ref.size),
+           "diffrax": {}, "scipy": {}, "size": size}
+    for sv in solvers:
+        res["diffrax"][sv] = mod.bench_diffrax(sv, tols, b_ref, e_ref, b_batch, e_batch,
+                                               1 if size == "quick" else 3)
+    for m in methods:
+        res["scipy"][m] = mod.bench_scipy(m, tols, b_ref, e_ref, cap)
+    res["closed_forms"] = mod.bench_closed_forms(b_ref, e_ref, n_closed)
+    # one row per method for the table: its most accurate point
+    methods_out = {}
+    for sv, r in res["diffrax"].items():
+        best = min(r["rows"], key=lambda x: x["err_batch"])
+        methods_out[f"diffrax {sv} (batch)"] = {"seconds_per_eval": best["time_batch"],
+                                               "max_abs_error": best["err_batch"],
+                                               "end": mod.END}
+        best = min(r["rows"], key=lambda x: x["err_single"])
+        methods_out[f"diffrax {sv} (single)"] = {"seconds_per_eval": best["time_single"],
+                                                "max_abs_error": best["err_single"],
+                                                "end": mod.END}
+    for m, r in res["scipy"].items():
+        best = min(r["rows"], key=lambda x: x["err"])
+        methods_out[f"scipy {m}"] = {"seconds_per_eval": best["time"],
+                                     "max_abs_error": best["err"], "end": mod.END}
+    for name, r in res["closed_forms"].items():
+        methods_out[name] = {"seconds_per_eval": r["time"], "max_abs_error": r["err"],
+                             "end": r.get("compared_with", "both")}
+    res["methods"] = methods_out
+    res["source"] = "benchmarks/work_precision.py"
+    return res
 
 
 def _timed(fn, b, repeat):
@@ -80,23 +133,37 @@ def measure(quick=False) -> dict:
     return {"b": b, "reference": ref, "methods": out, "source": "paper_figures/work_precision.py"}
 
 
-def main(out_dir=None, quick=False) -> dict:
-    """Measure (or reuse the benchmark) and draw the diagram; ``quick``: 8 values of b."""
+def main(out_dir=None, quick=False, full=False) -> dict:
+    """Run the benchmark at a size (or measure here) and draw the diagram."""
     out = _common.out_dir(out_dir)
-    mod = _benchmark_module()
-    d = mod.measure(quick=quick) if mod is not None else measure(quick)
+    size = "quick" if quick else ("full" if full else "default")
+    # the quick size (a CI test) measures here: the benchmark's compile times alone exceed it
+    mod = None if quick else _benchmark_module()
+    d = None
     if mod is not None:
-        d.setdefault("source", "benchmarks/work_precision.py")
+        try:
+            d = run_benchmark(mod, size)
+        except Exception as exc:  # the benchmark broke: say so, measure here
+            print(f"work_precision: benchmarks/work_precision.py failed ({type(exc).__name__}: "
+                  f"{str(exc).splitlines()[0][:200]}); measuring here")
+            mod = None
+    if d is None:
+        d = measure(quick)
     rows = [[name, m.get("end", ""), m["seconds_per_eval"], m["max_abs_error"]]
             for name, m in d["methods"].items()]
-    params = {"quick": quick, "source": d["source"],
-              "b_range": [float(np.min(d["b"])), float(np.max(d["b"]))] if "b" in d else None}
+    params = {"size": size, "source": d["source"],
+              "benchmark_size": BENCH_SIZES[size] if mod is not None else None}
     _common.save_json(out, "work_precision", d, params)
     _common.save_csv(out, "work_precision", ["method", "end", "seconds_per_eval",
                                              "max_abs_error"], rows, params)
     for r in rows:
         print(f"{r[0]:<28} {r[2] * 1e6:10.2f} us/eval   max |error| {r[3]:.2e}")
 
+    if mod is not None:  # the benchmark's own diagram
+        for ext in ("png", "pdf"):
+            mod.plot(d, out / f"work_precision.{ext}")
+        _common.pyplot().close("all")
+        return d
     plt = _common.pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
     for name, m in d["methods"].items():
@@ -109,5 +176,9 @@ def main(out_dir=None, quick=False) -> dict:
     return d
 
 
+def _extra(p):
+    p.add_argument("--full", action="store_true", help="the benchmark's full set")
+
+
 if __name__ == "__main__":
-    sys.exit(_common.cli(main, __doc__))
+    sys.exit(_common.cli(main, __doc__, _extra))

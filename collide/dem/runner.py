@@ -4,7 +4,8 @@ Results folder (one per run, DESIGN.md)::
 
     scene.json          the scene (every field, arrays as lists) and its fingerprint
     version.json        collide version, git commit, Python/NumPy/numba versions
-    checkpoint.npz      the last good state (written atomically), step, dt, counters
+    checkpoint.npz      the last good state (written atomically), step, dt, counters,
+                        the scene (JSON) and the code version
     series.npz          time series at every output: t, kinetic_translational,
                         kinetic_rotational, temperature, mean_vx, mean_height,
                         max_compression [s, J, J, m^2/s^2, m/s, m, 1] (the last: largest
@@ -198,6 +199,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     bin_width = 0.2 * float(np.mean(scene.radii))
     folder = None if out is None else Path(out)
     fingerprint = scene.fingerprint()
+    version = code_version() if folder is not None else None
+    scene_json = json.dumps(scene_to_dict(scene))
 
     state, chunk, series, resumed_from = None, 0, [], None
     if folder is not None:
@@ -227,7 +230,7 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         else:
             _atomic_text(folder / "scene.json", json.dumps(
                 {"fingerprint": fingerprint, "scene": scene_to_dict(scene)}, indent=1))
-            _atomic_text(folder / "version.json", json.dumps(code_version(), indent=1))
+            _atomic_text(folder / "version.json", json.dumps(version, indent=1))
     if state is None:
         state = initial_state(scene)
     frames_mem, pending = [], []
@@ -253,9 +256,10 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         arr = np.array(series, dtype=np.float64).reshape(-1, len(_SERIES))
         _atomic_savez(folder / "series.npz", **{k: arr[:, i] for i, k in enumerate(_SERIES)})
         meta = {"dt": dt, "chunk": chunk, "n_series": len(series), "fingerprint": fingerprint,
-                "version": code_version()}
+                "version": version}
         _atomic_savez(folder / "checkpoint.npz", step=state.step, time=state.time,
-                      meta=json.dumps(meta), **{k: getattr(state, k) for k in _STATE_FIELDS})
+                      meta=json.dumps(meta), scene=scene_json,
+                      **{k: getattr(state, k) for k in _STATE_FIELDS})
 
     bar = None
     if progress:
