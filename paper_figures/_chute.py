@@ -146,12 +146,13 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
     old = json.loads(record_path.read_text()) if record_path.exists() else {}
     _refresh_fingerprint(folder, scene)
     t0 = time.perf_counter()
-    failure, steady, resumed_from, speed = None, None, None, None
+    failure, steady, resumed_from, speed, failure_time = None, None, None, None, None
     done = _finished(folder, scene)
     if done is not None:  # finished (or stopped) before: read back, do not call run()
         series = load_series(folder)
         dt, t_end = done["dt"], float(series["t"][-1])
         steps, failure, stepped = done["step"], done["failure"], False
+        failure_time = done.get("failure_time")
     else:
         try:
             res = run(scene, scene.duration, folder, progress=progress,
@@ -162,6 +163,7 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
             stepped = resumed_from is None or resumed_from < t_end - 1e-12
         except SimulationError as exc:
             failure = str(exc)
+            failure_time = getattr(getattr(exc, "failed_state", None), "time", None)
             series = load_series(folder)
             dt, t_end = scene.dt, float(series["t"][-1])
             steps = int(round(t_end / dt))
@@ -177,7 +179,8 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
         "particle_steps_per_second": speed if stepped and speed
         else old.get("particle_steps_per_second"),
         "read_back": not stepped,
-        "stopped": failure, "steady_state_kinetic_energy": steady,
+        "stopped": failure, "stopped_time": failure_time,
+        "steady_state_kinetic_energy": steady,
     }
     record_path.write_text(json.dumps(record, indent=1))
     return {"record": record, "series": series, "scene": scene, "folder": folder}
@@ -202,8 +205,9 @@ def _finished(folder: Path, scene):
     if state.step >= total:
         return {"dt": dt, "step": state.step, "failure": None}
     if fail.is_file():
-        return {"dt": dt, "step": state.step,
-                "failure": json.loads(fail.read_text()).get("error")}
+        f = json.loads(fail.read_text())
+        return {"dt": dt, "step": state.step, "failure": f.get("error"),
+                "failure_time": f.get("time")}
     return None
 
 

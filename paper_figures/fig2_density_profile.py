@@ -98,9 +98,14 @@ def analyse(runs, size):
                 v["steady"] = False
                 v["stopped"] = stopped
         entry = {"case": case, "series": {"t": t, "ke_per_mass": ke, "mean_height": zc},
-                 "steady": verdicts, "frames_times": frames.times / tu}
+                 "steady": verdicts, "frames_times": frames.times / tu,
+                 "stopped_at": (r["record"].get("stopped_time") or t_end) / tu if stopped
+                 else None, "data_until": t_end / tu}
         if case.time_factor == 1.0:
             t0, t1 = p["t_avg"] * tu, t_end
+            if stopped and t1 < scene.duration:  # stopped early: its last quarter
+                t0 = 0.75 * t1
+                entry["late_window_of_stopped_run"] = True
             z, phi, nf = _profile(frames, a, bw, top, t0, t1)
             edges = np.linspace(t0, t1, N_BLOCKS + 1)
             blocks = [_profile(frames, a, bw, top, edges[i], edges[i + 1])[1]
@@ -215,6 +220,9 @@ def summarise(prof, geometry, records, size):
         "steady_state_details": {k: e["steady"] for k, e in prof.items()},
         "original_scalars": ref["scalars"], "original_scalars_se": ref["scalars_se"],
         "checks": checks,
+        "stopped_at_original_time_s": {k: e["stopped_at"] for k, e in prof.items()
+                                       if e.get("stopped_at") is not None},
+        "profile_windows_original_time_s": {k: e["window"] for k, e in prof.items()},
         "runs": {k: r for k, r in records.items()},
     }
 
@@ -235,6 +243,10 @@ def plot(prof, summary, out, size):
     }
     for key, e in prof.items():
         lab = e["case"].label + (" (instantaneous)" if e.get("instantaneous") else "")
+        if e.get("stopped_at") is not None:
+            lab += f", stopped at t = {e['stopped_at']:.1f} s"
+            if e.get("late_window_of_stopped_run"):
+                lab += f" (mean over {e['window'][0]:.1f}–{e['window'][1]:.1f} s)"
         ax.plot(e["z"], e["phi"], label=lab, **style.get(key, {}))
     o = prof["original_seed0"]
     ax.fill_between(o["z"], o["phi"] - summary["noise"]["level"],
@@ -260,7 +272,7 @@ def plot(prof, summary, out, size):
     for k, v in summary["steady_state"].items():
         lines.append(f"{prof[k]['case'].label}: {'steady' if v['verdict'] else 'NOT steady'}"
                      f" (KE test: {'pass' if v['kinetic_energy'] else 'fail'})")
-    axes[2].text(0.02, 0.98, "steady-state test on the mean height,\nsecond half of each run:\n"
+    axes[2].text(0.30, 0.80, "steady-state test on the mean height,\nsecond half of each run:\n"
                  + "\n".join(lines), transform=axes[2].transAxes, va="top", fontsize=6,
                  bbox=dict(facecolor="white", alpha=0.8, lw=0))
     axes[2].set_yscale("log")
@@ -338,7 +350,9 @@ def markdown(s) -> str:
                      f"{_verdict(st[k])} |")
     stopped = {k: r["stopped"] for k, r in s["runs"].items() if r.get("stopped")}
     for k, msg in stopped.items():
-        lines.append(f"\n{k} stopped early: {msg}")
+        lines.append(f"\n{k} stopped at t = {s['stopped_at_original_time_s'][k]:.1f} s "
+                     f"(original units; profile window {s['profile_windows_original_time_s'][k]}"
+                     f"): {msg}")
     lines.append("")
     lines.append("checks: " + ", ".join(f"{k} = {v}" for k, v in s["checks"].items()))
     return "\n".join(lines) + "\n"

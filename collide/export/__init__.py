@@ -2,7 +2,10 @@
 
 ``lammps(scene, folder)`` writes a deck for Debian's LAMMPS ("29 Sep 2021"),
 ``run_lammps(folder)`` runs it (``lmp``, or ``mpirun -np N lmp``),
-``read_lammps_dump(folder)`` reads the dump back into the arrays our observables take.
+``read_lammps_dump(folder)`` reads the dump back into the arrays our observables take,
+``write_results(folder)`` stores it as a collide results folder (frames/, series.npz) and
+``lammps_frames(folder)`` gives :class:`collide.dem.observe.Frames`, so the density profile
+of a LAMMPS run comes out of :mod:`collide.dem.observe`, as ours does.
 ``two_sphere_restitution`` measures e(g) in LAMMPS for the end="force" comparison.
 """
 
