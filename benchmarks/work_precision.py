@@ -58,16 +58,20 @@ def _maxerr(e, ref):
 
 
 def timed(fn, repeat=3):
+    """Best of ``repeat`` runs (one run when a run takes over half a second)."""
     best = np.inf
     for _ in range(repeat):
         t = time.perf_counter()
         jax.block_until_ready(fn())
         best = min(best, time.perf_counter() - t)
+        if best > 0.5:
+            break
     return best
 
 
-def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat):
+def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat, budget=120.0):
     rows = []
+    t_start = time.perf_counter()
     # the force end needs < 2000 steps at rtol 1e-13; a capped failure is counted as such
     single = ode.tolerance_solver(END, solver, batched=False, max_steps=1 << 13)
     batch = ode.tolerance_solver(END, solver, batched=True, max_steps=1 << 13)
@@ -85,9 +89,13 @@ def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat):
         outs = [single(b, r, r) for b in bj]
         e = np.array([float(o["e"]) if bool(o["ok"]) else np.nan for o in outs])
         t_single = timed(lambda: [single(b, r, r)["e"] for b in bj], repeat) / len(bj)
-        out = batch(bb, r, r)
+        t = time.perf_counter()
+        out = jax.block_until_ready(batch(bb, r, r))
+        t_batch = time.perf_counter() - t
+        if t_batch < 0.5:
+            t_batch = min(t_batch, timed(lambda: batch(bb, r, r)["e"], repeat - 1 or 1))
+        t_batch /= bb.size
         eb = np.asarray(out["e"])
-        t_batch = timed(lambda: batch(bb, r, r)["e"], repeat) / bb.size
         ok = np.asarray(out["ok"])
         eb = np.where(ok, eb, np.nan)  # a missed event counts as an infinite error
         rows.append({"tol": tol, "err_single": _maxerr(e, e_ref),
@@ -96,6 +104,10 @@ def bench_diffrax(solver, tols, b_ref, e_ref, b_batch, e_batch, repeat):
         print(f"  diffrax {solver:8s} tol {tol:.0e}: single {rows[-1]['err_single']:.1e} "
               f"{t_single * 1e6:9.1f} us | batch {rows[-1]['err_batch']:.1e} "
               f"{t_batch * 1e6:8.2f} us", flush=True)
+        if time.perf_counter() - t_start > budget:
+            print(f"  diffrax {solver}: time budget of {budget:.0f} s spent after tol {tol:.0e}",
+                  flush=True)
+            break
     return {"compile_single_s": compile_single - rows[0]["time_single"],
             "compile_batch_s": compile_batch - rows[0]["time_batch"] * bb.size, "rows": rows}
 
@@ -109,7 +121,9 @@ def _scipy_one(b, method, tol):
         return u[1]
 
     vmax.terminal, vmax.direction = True, -1
-    s1 = solve_ivp(rhs, (0, 1e6), [0.0, 1.0], method=method, rtol=tol, atol=tol, events=vmax)
+    s1 = solve_ivp(rhs, (0, 10.0), [0.0, 1.0], method=method, rtol=tol, atol=tol, events=vmax)
+    if not s1.t_events[0].size:  # sigma at v = 0 is <= 1.26: a missed event is a failure
+        return np.nan
     u = s1.y_events[0][0]
 
     def force(s, u):
@@ -225,8 +239,11 @@ def main(argv=None):
               "b_single": b_ref.tolist(), "device": str(jax.devices()[0]),
               "diffrax": {}, "scipy": {}}
     for s in solvers:
-        result["diffrax"][s] = bench_diffrax(s, tols, b_ref, e_ref, b_batch, e_batch,
-                                             1 if args.quick else 3)
+        # the implicit Kvaerno5 is ~30x slower per value: a batch of 1e3 keeps the run short
+        nb = n_batch if s != "Kvaerno5" else n_batch // 10
+        result["diffrax"][s] = bench_diffrax(s, tols, b_ref, e_ref, b_batch[::n_batch // nb],
+                                             e_batch[::n_batch // nb], 1 if args.quick else 3)
+        result["diffrax"][s]["n_batch"] = nb
     for m in methods:
         result["scipy"][m] = bench_scipy(m, tols, b_ref, e_ref, 10 if args.quick else 40)
     result["closed_forms"] = bench_closed_forms(b_ref, e_ref, 10**6 if args.quick else 10**7)

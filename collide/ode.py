@@ -22,12 +22,19 @@ v = -e) are ordinary points, no square root is ever taken, and x = y^2 >= 0.
 Both ends are events located by a bisection root find on the dense output:
 
 * ``end="force"``: the normal force b sqrt(x) v + (5/4) x^{3/2} = y (b v + (5/4) y^2)
-  first falls to zero (Schwager & Pöschel 2008); ``b v + (5/4) y^2`` crosses zero
-  simply there (for b = 0 the collision ends at y = 0, which is also watched);
+  first falls to zero (Schwager & Pöschel 2008); the condition b v + (5/4) y |y| crosses
+  zero simply there, and for b = 0 at y = 0 (the force then vanishes only at x = 0);
 * ``end="geometric"``: y (hence x) returns to zero (Ramírez et al. 1999).
 
 A first event, v = 0, gives the maximal compression y^2. At every event the
-derivative of v in sigma vanishes, so e = -v is insensitive to the event time.
+derivative of v in sigma vanishes, so e is insensitive to the event time. Where
+e^2 > 1/2, e comes from the energy balance e^2 = 1 - 2 b D - x_end^{5/2} with the
+dissipation D integrated alongside, so that 1 - e keeps its relative accuracy as
+b -> 0; elsewhere e = -v.
+
+Defaults: Tsit5, rtol = atol = 1e-12: max |e - e_ref| = 1.2e-12 (force) and 4.1e-12
+(geometric) over b in [1e-8, 100] (``tests/test_collision.py``). Tested for b <= 1e3;
+beyond, use the fast evaluator (:mod:`collide.fast`), whose large-b tails are built in.
 
 References
 ----------

@@ -134,6 +134,11 @@ def analyse(runs, size):
     return out, {"mean_diameter": d, "bin_width": bw, "top": top, "bulk_band": band}
 
 
+def _height_at(prof, key, t):
+    ser = prof[key]["series"]
+    return float(np.interp(t, ser["t"], ser["mean_height"]))
+
+
 def summarise(prof, geometry, records, size):
     o0 = prof["original_seed0"]
     seeds = [k for k in prof if k.startswith("original_seed")]
@@ -178,6 +183,7 @@ def summarise(prof, geometry, records, size):
 
     # the verdict is the test on the mean height (the first moment of the density profile,
     # what Fig. 2 is about); the kinetic-energy test is reported beside it
+    t_common = min(prof[k]["data_until"] for k in ("naive_alpha16", "naive_alpha49"))
     steady = {k: {"verdict": e["steady"]["mean_height"]["steady"],
                   "kinetic_energy": e["steady"]["kinetic_energy"]["steady"],
                   "mean_height": e["steady"]["mean_height"]["steady"],
@@ -194,9 +200,9 @@ def summarise(prof, geometry, records, size):
         "naive1_16_thinner": sig_dir(n1_16, "h95", -1) or sig_dir(n1_16, "centre_of_mass", -1),
         "naive16_beyond_noise": bool(n16["D"] > noise),
         "naive1_16_beyond_noise": bool(n1_16["D"] > noise),
-        "naive49_more_dilute_than_naive16":
-            bool(n49["scalars"]["bulk_solid_fraction"]["value"]
-                 < n16["scalars"]["bulk_solid_fraction"]["value"]),
+        # at the same (original) time, the last one both runs hold
+        "naive49_dilates_faster_than_naive16": bool(_height_at(prof, "naive_alpha49", t_common)
+                                                    > _height_at(prof, "naive_alpha16", t_common)),
         "original_steady": all(steady[k]["verdict"] for k in seeds),
         "correct_runs_steady": all(steady[k]["verdict"]
                                    for k in ("correct_alpha1_16", "correct_alpha16")),
@@ -220,6 +226,9 @@ def summarise(prof, geometry, records, size):
         "steady_state_details": {k: e["steady"] for k, e in prof.items()},
         "original_scalars": ref["scalars"], "original_scalars_se": ref["scalars_se"],
         "checks": checks,
+        "mean_height_at_common_time": {
+            "t": t_common, **{k: _height_at(prof, k, t_common)
+                              for k in ("original_seed0", "naive_alpha16", "naive_alpha49")}},
         "stopped_at_original_time_s": {k: e["stopped_at"] for k, e in prof.items()
                                        if e.get("stopped_at") is not None},
         "profile_windows_original_time_s": {k: e["window"] for k, e in prof.items()},
@@ -253,6 +262,19 @@ def plot(prof, summary, out, size):
                     o["phi"] + summary["noise"]["level"], color="0.85", lw=0,
                     label="original ± noise level (2σ)", zorder=0)
     ax.set_xlim(0, 4.0 * o["scalars"]["h95"])
+    # inset: the free surface, where the collapse and the naive alpha = 1/16 shift show
+    ins = ax.inset_axes([0.45, 0.27, 0.30, 0.28])
+    h = o["scalars"]["h95"]
+    for key in ("original_seed0", "original_seed1", "correct_alpha1_16", "correct_alpha16",
+                "naive_alpha1_16"):
+        if key in prof:
+            ins.plot(prof[key]["z"], prof[key]["phi"], **style.get(key, {}))
+    ins.fill_between(o["z"], o["phi"] - summary["noise"]["level"],
+                     o["phi"] + summary["noise"]["level"], color="0.85", lw=0, zorder=0)
+    ins.set_xlim(0.8 * h, 1.1 * h)
+    ins.set_ylim(0.0, 0.85)
+    ins.tick_params(labelsize=6)
+    ins.set_title("free surface", fontsize=6)
     ax.set_xlabel("height above the base / α  [m]")
     ax.set_ylabel("2D solid fraction")
     ax.set_title(f"Fig. 2: density profiles ({size} size)", fontsize=9)
@@ -325,7 +347,8 @@ def main(out_dir=None, quick=False, full=False, progress=True) -> dict:
 
 
 def _verdict(v) -> str:
-    return (f"{'steady' if v['verdict'] else 'NOT steady'} ({'pass' if v['kinetic_energy'] else 'fail'}"
+    ke = "pass" if v["kinetic_energy"] else "fail"
+    return (f"{'steady' if v['verdict'] else 'NOT steady'} ({ke}"
             f", {v['kinetic_energy_relative_drift']:+.0%})")
 
 
@@ -336,7 +359,8 @@ def markdown(s) -> str:
              f"(max of 2σ from block errors, {2 * n['sigma']:.4f}, and the original-replica "
              f"difference, {n['seed_to_seed_D']:.4f}); collapse metric "
              f"{s['collapse_metric']:.4f} = {s['collapse_over_noise']:.2f} × noise.", "",
-             "| run | D (RMS Δφ) | D / noise | bulk φ (Δ, z) | h95 [m] (Δ, z) | steady: height test (KE test, KE drift) |",
+             "| run | D (RMS Δφ) | D / noise | bulk φ (Δ, z) | h95 [m] (Δ, z) "
+             "| steady: height test (KE test, KE drift) |",
              "|---|---|---|---|---|---|"]
     o = s["original_scalars"]
     st = s["steady_state"]
@@ -351,8 +375,9 @@ def markdown(s) -> str:
     stopped = {k: r["stopped"] for k, r in s["runs"].items() if r.get("stopped")}
     for k, msg in stopped.items():
         lines.append(f"\n{k} stopped at t = {s['stopped_at_original_time_s'][k]:.1f} s "
-                     f"(original units; profile window {s['profile_windows_original_time_s'][k]}"
-                     f"): {msg}")
+                     "(original units; profile from "
+                     + "–".join(f"{x:.1f}" for x in s["profile_windows_original_time_s"][k])
+                     + f" s): {msg}")
     lines.append("")
     lines.append("checks: " + ", ".join(f"{k} = {v}" for k, v in s["checks"].items()))
     return "\n".join(lines) + "\n"
@@ -364,11 +389,10 @@ def _print(s):
           f"{n['seed_to_seed_D']:.4f}; collapse metric {s['collapse_metric']:.4f} "
           f"({s['collapse_over_noise']:.2f} x noise)")
     for k, c in s["comparisons"].items():
-        sc = c["scalars"]
+        b, h = c["scalars"]["bulk_solid_fraction"], c["scalars"]["h95"]
         print(f"  {k:<20} D={c['D']:.4f} ({c['D_over_noise']:.1f} x noise)  "
-              f"bulk phi {sc['bulk_solid_fraction']['value']:.4f} "
-              f"({sc['bulk_solid_fraction']['difference']:+.4f}, z={sc['bulk_solid_fraction']['z']:+.1f})  "
-              f"h95 {sc['h95']['value']:.3f} m ({sc['h95']['difference']:+.3f}, z={sc['h95']['z']:+.1f})")
+              f"bulk phi {b['value']:.4f} ({b['difference']:+.4f}, z={b['z']:+.1f})  "
+              f"h95 {h['value']:.3f} m ({h['difference']:+.3f}, z={h['z']:+.1f})")
     print("  steady (verdict = mean-height test; KE test): " + ", ".join(
         f"{k}: {v['verdict']}/{v['kinetic_energy']}" for k, v in s["steady_state"].items()))
     print("  checks: " + ", ".join(f"{k}={v}" for k, v in s["checks"].items()))

@@ -60,7 +60,8 @@ def compute(alpha=PAPER["alpha"], t=PAPER["t"]):
 def render_text(d) -> str:
     p = d["plexiglass"]
     lines = [
-        f"steel: Y/(rho(1-nu^2)) = {d['steel_elastic_constant']:.3e} m^2/s^2   (paper {PAPER['steel']:.2e})",
+        f"steel: Y/(rho(1-nu^2)) = {d['steel_elastic_constant']:.3e} m^2/s^2   "
+        f"(paper {PAPER['steel']:.2e})",
         f"scaled by alpha = {d['alpha']:g}: L = {d['length']:g} m -> {d['scaled_length']:g} m, "
         f"R = {d['radius']:g} m -> {d['scaled_radius']:g} m",
         f"required Y'/(rho'(1-nu'^2)) = {d['required_elastic_constant']:.3e} m^2/s^2   "
@@ -68,7 +69,8 @@ def render_text(d) -> str:
         f"required A' = {d['required_A_over_A_steel']:.4f} A_steel",
         f"plexiglass: {p['elastic_constant']:.3e} m^2/s^2 (paper {PAPER['plexiglass']:.2e}); "
         f"mismatch {p['relative_mismatch']:+.2%}, b {p['b_relative_change_at_required_A']:+.2%} "
-        f"at the required A, or A must be {p['A_relative_change_needed']:+.2%} off sqrt(alpha) A_steel",
+        f"at the required A, or A must be {p['A_relative_change_needed']:+.2%} off "
+        "sqrt(alpha) A_steel",
         f"t = {d['time']:g} s -> t' = {d['scaled_time']:.1f} s   (paper {PAPER['t_scaled']} s)",
         "",
         "analogue ranking (collide.scaling.find_analogue):",
@@ -77,7 +79,8 @@ def render_text(d) -> str:
     ]
     for r in d["ranking"]:
         lines.append(f"{r['rank']:>4}  {r['name']:<14}{r['elastic_constant']:>12.3e}"
-                     f"{r['relative_mismatch']:>+10.1%}{r['b_relative_change_at_required_A']:>+10.1%}"
+                     f"{r['relative_mismatch']:>+10.1%}"
+                     f"{r['b_relative_change_at_required_A']:>+10.1%}"
                      f"{r['A_needed_over_A_steel']:>18.4f}")
     if d["best"]["name"] != "plexiglass":
         lines += ["", f"note: with the textbook values in collide's table, {d['best']['name']} "

@@ -1,4 +1,4 @@
-"""Table I of the paper: the original chute and its correct scalings I (alpha = 1/16), II (alpha = 16).
+"""Table I of the paper: the original chute, its correct scalings I (alpha = 1/16), II (16).
 
 The scaled columns are computed by :func:`collide.scaling.scale` from the original
 column (``collide.scaling.table1``) and compared with the numbers printed in the paper.

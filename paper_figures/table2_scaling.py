@@ -59,7 +59,8 @@ def main(out_dir=None, quick=False) -> dict:
     text = "\n".join(text) + "\n"
     tex = [r"\begin{tabular}{l|ll}", r" & original system & scaled system \\ \hline"]
     for r in table:
-        tex.append(f"{r['quantity']} & ${r['original']}$ & ${r['factor_latex']}\\,{r['original']}$ \\\\")
+        tex.append(f"{r['quantity']} & ${r['original']}$ & "
+                   f"${r['factor_latex']}\\,{r['original']}$ \\\\")
     tex.append(r"\end{tabular}")
     tex = "\n".join(tex) + "\n"
     _common.save_text(out, "table2_scaling.txt", text)

@@ -2,9 +2,10 @@
 
 Runs the scripts of ``paper_figures/`` (one per artifact) in-process, in order,
 into ``paper_figures/out/`` (or ``--out``). ``--quick`` runs each at small size
-(a few minutes); the default size is sized for about half an hour on 2 cores;
-``--full`` is the paper's size. DEM runs resume from their results folders, so a
-rerun only recomputes what is missing. The scripts live in the repository, not
+(100 spheres, under a minute); the default is the paper's chute (1000 spheres,
+50 s runs; 14 min measured on 2 shared cores); ``--full`` runs 200 s with three
+realizations (about 4x the default). DEM runs resume from their results folders,
+so a rerun only recomputes what is missing. The scripts live in the repository, not
 in the installed package: run from a clone (``pip install -e .``).
 """
 
@@ -78,9 +79,9 @@ def register(sub):
     p = sub.add_parser("reproduce", help="regenerate every figure and table of the paper",
                        description=__doc__.split("\n\n")[1])
     size = p.add_mutually_exclusive_group()
-    size.add_argument("--quick", action="store_true", help="small size, a few minutes")
+    size.add_argument("--quick", action="store_true", help="small size, under a minute")
     size.add_argument("--full", action="store_true",
-                      help="the paper's size (1000 particles, long runs: hours on 2 cores)")
+                      help="longer runs: 200 s, three replicas (about 4x the default)")
     p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
     p.add_argument("--only", default=None,
                    help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
