@@ -27,7 +27,7 @@ from ._dims import dims_of, label, quantity
 from .materials import MATERIALS, Material
 
 __all__ = ["System", "scale", "naive_scale", "scale_factor", "find_analogue", "Analogue",
-           "table1"]
+           "table1", "PAPER_TABLE1"]
 
 
 @lru_cache(maxsize=None)
@@ -159,6 +159,17 @@ def find_analogue(material: Material, alpha: float, candidates=None) -> list[Ana
             b_relative_change=ratio**b_power - 1.0, material=cand))
     out.sort(key=lambda a: abs(math.log1p(a.relative_mismatch)))
     return out
+
+
+#: The paper's Table I as printed, in SI units (m, kg/m^3, Pa, s).
+PAPER_TABLE1 = {
+    "original": {"plane length": 10.0, "particle diameter": 0.10, "rho": 2000.0,
+                 "Y/(1-nu^2)": 8e9, "A": 2e-5, "mu": 0.1},
+    "scaled I": {"plane length": 0.625, "particle diameter": 6.25e-3, "rho": 2000.0,
+                 "Y/(1-nu^2)": 0.5e9, "A": 5e-6, "mu": 0.1},
+    "scaled II": {"plane length": 160.0, "particle diameter": 1.60, "rho": 2000.0,
+                  "Y/(1-nu^2)": 128e9, "A": 8e-5, "mu": 0.1},
+}
 
 
 def table1():

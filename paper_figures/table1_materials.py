@@ -13,15 +13,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common  # noqa: E402
 
+from collide.scaling import PAPER_TABLE1  # noqa: E402
+
 #: Table I as printed in the paper, converted to SI (m, kg/m^3, Pa, s).
-PAPER = {
-    "original": {"plane length": 10.0, "particle diameter": 0.10, "rho": 2000.0,
-                 "Y/(1-nu^2)": 8e9, "A": 2e-5, "mu": 0.1},
-    "scaled I": {"plane length": 0.625, "particle diameter": 6.25e-3, "rho": 2000.0,
-                 "Y/(1-nu^2)": 0.5e9, "A": 5e-6, "mu": 0.1},
-    "scaled II": {"plane length": 160.0, "particle diameter": 1.60, "rho": 2000.0,
-                  "Y/(1-nu^2)": 128e9, "A": 8e-5, "mu": 0.1},
-}
+PAPER = PAPER_TABLE1
 ALPHA = {"original": 1.0, "scaled I": 1 / 16, "scaled II": 16.0}
 ROWS = ["plane length", "particle diameter", "rho", "Y/(1-nu^2)", "A", "mu"]
 #: display unit and factor for each row (value_SI / factor)

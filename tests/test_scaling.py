@@ -5,18 +5,7 @@ import pytest
 
 import collide
 from collide import System, find_analogue, material, naive_scale, scale
-from collide.scaling import scale_factor, table1
-
-# The paper's Table I, SI units.
-PAPER_TABLE1 = {
-    "original": {"plane length": 10.0, "particle diameter": 0.10, "rho": 2000.0,
-                 "Y/(1-nu^2)": 8e9, "A": 2e-5, "mu": 0.1},
-    "scaled I": {"plane length": 0.625, "particle diameter": 6.25e-3, "rho": 2000.0,
-                 "Y/(1-nu^2)": 0.5e9, "A": 5e-6, "mu": 0.1},
-    "scaled II": {"plane length": 160.0, "particle diameter": 1.60, "rho": 2000.0,
-                  "Y/(1-nu^2)": 128e9, "A": 8e-5, "mu": 0.1},
-}
-
+from collide.scaling import PAPER_TABLE1, scale_factor, table1
 
 def test_table1_reproduced_exactly():
     ours = table1()
