@@ -207,7 +207,7 @@ def plot(result, path):
         ax.loglog([r["err_single"] for r in rows], [r["time_single"] for r in rows], "o-",
                   label=f"diffrax {name} (single)")
         ax.loglog([r["err_batch"] for r in rows], [r["time_batch"] for r in rows], "s--",
-                  label=f"diffrax {name} (batch 1e4)")
+                  label=f"diffrax {name} (batch {res.get('n_batch', 0):.0e})")
     for name, res in result["scipy"].items():
         rows = res["rows"]
         ax.loglog([r["err"] for r in rows], [r["time"] for r in rows], "^:",

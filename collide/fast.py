@@ -38,7 +38,7 @@ import numpy as np
 __all__ = ["restitution", "duration", "table", "DATA_PATH"]
 
 DATA_PATH = Path(__file__).with_name("data") / "restitution_fast.json"
-_CHUNK = 1 << 15
+_CHUNK = 1 << 14
 
 
 @lru_cache(maxsize=None)
@@ -47,31 +47,43 @@ def table():
     with open(DATA_PATH) as fh:
         raw = json.load(fh)
     for piece in raw["pieces"].values():
-        piece["coefT"] = np.ascontiguousarray(np.array(piece["coef"], dtype=np.float64).T)
+        coefT = np.array(piece["coef"], dtype=np.float64).T  # (deg + 1, M)
+        piece["rows"] = [np.ascontiguousarray(row) for row in coefT]
         piece["W"] = np.sqrt(piece["B"]) / (np.sqrt(piece["B"]) + piece["c"])
     return raw
 
 
 def _piecewise(b, piece):
-    """exp(piecewise polynomial) at b in [0, B] (1-D float64 array)."""
+    """exp(piecewise polynomial) at b in [0, B] (1-D float64 array).
+
+    In-place NumPy on chunks that stay in cache; the coefficients are gathered
+    one power at a time (``np.take``) inside Horner's scheme.
+    """
     out = np.empty_like(b)
-    coefT, M, c, inv_w = piece["coefT"], piece["M"], piece["c"], 1.0 / piece["W"]
-    deg = coefT.shape[0] - 1
+    rows, M, c = piece["rows"], piece["M"], piece["c"]
+    scale = M / piece["W"]
+    n = min(_CHUNK, b.size)
+    s, u, t, r, tmp = (np.empty(n) for _ in range(5))
+    k = np.empty(n, dtype=np.intp)
     for lo in range(0, b.size, _CHUNK):
-        s = np.sqrt(b[lo:lo + _CHUNK])
-        u = s / (s + c)
-        u *= inv_w * M
-        k = np.minimum(u.astype(np.intp), M - 1)
-        t = u - k
-        t *= 2.0
-        t -= 1.0
-        C = coefT[:, k]
-        r = C[deg].copy()
-        for j in range(deg - 1, -1, -1):
-            r *= t
-            r += C[j]
-        np.exp(r, out=r)
-        out[lo:lo + _CHUNK] = r
+        bb = b[lo:lo + _CHUNK]
+        m = bb.size
+        ss, uu, tt, rr, tp, kk = s[:m], u[:m], t[:m], r[:m], tmp[:m], k[:m]
+        np.sqrt(bb, out=ss)
+        np.add(ss, c, out=uu)
+        np.divide(ss, uu, out=uu)
+        uu *= scale  # u M in [0, M]
+        np.minimum(uu, M - 1, out=tt)
+        kk[...] = tt  # interval index (truncation, u >= 0)
+        np.subtract(uu, kk, out=tt)
+        tt *= 2.0
+        tt -= 1.0  # local variable in [-1, 1]
+        np.take(rows[-1], kk, out=rr)
+        for row in rows[-2::-1]:
+            rr *= tt
+            np.take(row, kk, out=tp)
+            rr += tp
+        np.exp(rr, out=out[lo:lo + m])
     return out
 
 
