@@ -1,7 +1,7 @@
 """Work-precision diagram for e(b): diffrax, scipy, the fast evaluator, published series.
 
-    /work/venv/bin/python benchmarks/work_precision.py            # a few minutes
-    /work/venv/bin/python benchmarks/work_precision.py --quick    # smoke run, ~1 minute
+    python benchmarks/work_precision.py            # a few minutes
+    python benchmarks/work_precision.py --quick    # smoke run, ~1 minute
 
 For tolerances rtol = atol = 1e-3 ... 1e-13 (force end, the default):
 

@@ -1,7 +1,7 @@
 """Generate the fast evaluator's coefficients from the high-precision reference.
 
-    /work/venv/bin/python scripts/fit_restitution.py            # about 3-5 minutes
-    /work/venv/bin/python scripts/fit_restitution.py --quick    # coarse, for a smoke test
+    python scripts/fit_restitution.py            # about 3-5 minutes
+    python scripts/fit_restitution.py --quick    # coarse, for a smoke test
 
 Writes ``collide/data/restitution_fast.json`` (piecewise-polynomial coefficients
 of log e and log tau_c, and the large-b tails; see :mod:`collide.fast`) and
