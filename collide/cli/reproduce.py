@@ -86,18 +86,29 @@ def register(sub):
     p.add_argument("--only", default=None,
                    help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
     p.add_argument("--list", action="store_true", help="list the scripts and exit")
+    p.add_argument("--json", action="store_true",
+                   help="machine-readable summary (scripts, seconds, output folder)")
     p.set_defaults(func=run)
 
 
 def run(args):
+    from . import print_json
+
     if args.list:
-        for name in SCRIPTS:
-            print(name)
+        if args.json:
+            print_json(SCRIPTS)
+        else:
+            print("\n".join(SCRIPTS))
         return 0
     names = None if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
     t0 = time.perf_counter()
-    times = reproduce(names, out_dir=args.out, quick=args.quick, full=args.full)
+    times = reproduce(names, out_dir=args.out, quick=args.quick, full=args.full,
+                      progress=not args.json)
     total = time.perf_counter() - t0
     size = "quick" if args.quick else ("full" if args.full else "default")
-    print(f"collide reproduce ({size}): {len(times)} scripts in {total:.0f} s")
+    out = args.out or str(figures_dir() / "out")
+    if args.json:
+        print_json({"size": size, "out": out, "seconds": times, "total_seconds": total})
+    else:
+        print(f"collide reproduce ({size}): {len(times)} scripts in {total:.0f} s, into {out}")
     return 0
