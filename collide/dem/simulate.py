@@ -120,26 +120,22 @@ def _max_rows(scene: Scene) -> int:
     return 4 * (scene.n + scene.n_base) + 16
 
 
+def _pad(mobile, N, tail=None):
+    """A kernel array of N rows: the mobile rows, then ``tail`` (the base) or zeros."""
+    out = np.zeros((N,) + np.shape(mobile)[1:])
+    out[: len(mobile)] = mobile
+    if tail is not None:
+        out[len(mobile):] = tail
+    return out
+
+
 def _full(scene, arrays, state):
     """Kernel arrays (N rows; the base at rest) from a state."""
     N = scene.n + scene.n_base
-    n = scene.n
-    pos = np.empty((N, 2))
-    pos[:n] = state.positions
-    pos[n:] = arrays.base_positions
-    vel = np.zeros((N, 2))
-    vel[:n] = state.velocities
-    spin = np.zeros(N)
-    spin[:n] = state.spins
-    acc = np.zeros((N, 2))
-    acc[:n] = state.accelerations
-    ang = np.zeros(N)
-    ang[:n] = state.angular_accelerations
-    accp = np.zeros((N, 2))
-    accp[:n] = state.previous_accelerations
-    angp = np.zeros(N)
-    angp[:n] = state.previous_angular_accelerations
-    return pos, vel, spin, acc, ang, accp, angp
+    pos = _pad(state.positions, N, arrays.base_positions)
+    return (pos,) + tuple(_pad(a, N) for a in (
+        state.velocities, state.spins, state.accelerations, state.angular_accelerations,
+        state.previous_accelerations, state.previous_angular_accelerations))
 
 
 def _flags(scene):
@@ -153,13 +149,8 @@ def initial_state(scene: Scene) -> State:
     n = scene.n
     N = n + scene.n_base
     p = _params(scene, 0.0)
-    pos = np.empty((N, 2))
-    pos[:n] = scene.positions
-    pos[n:] = arrays.base_positions
-    vel = np.zeros((N, 2))
-    vel[:n] = scene.velocities
-    spin = np.zeros(N)
-    spin[:n] = scene.spins
+    pos = _pad(scene.positions, N, arrays.base_positions)
+    vel, spin = _pad(scene.velocities, N), _pad(scene.spins, N)
     start = np.empty(n + 1, dtype=np.int64)
     nbr = np.empty(8 * N + 16, dtype=np.int64)
     while True:
