@@ -3,7 +3,7 @@
 Runs the scripts of ``paper_figures/`` (one per artifact) in-process, in order,
 into ``paper_figures/out/`` (or ``--out``). ``--quick`` runs each at small size
 (100 spheres, under a minute); the default is the paper's chute (1000 spheres,
-50 s runs; 14 min measured on 2 shared cores); ``--full`` runs 200 s with three
+50 s runs; 12 min measured on 2 cores); ``--full`` runs 200 s with three
 realizations (about 4x the default). DEM runs resume from their results folders,
 so a rerun only recomputes what is missing. The scripts live in the repository, not
 in the installed package: run from a clone (``pip install -e .``).
