@@ -61,6 +61,16 @@ def tangential_force(v_t, gamma_t, mu, F_n):
     return -(0.0 if v_t == 0 else copysign(1, v_t))*min(F_n*mu, gamma_t*abs(v_t))
 
 
+def sphere_inertia(m_i, R_i):
+    """Moment of inertia (2/5) m R^2 of a solid sphere [kg m^2]."""
+    return (2/5)*m_i*R_i**2
+
+
+def elastic_duration(m_eff, kappa, g):
+    """Duration [s] of an elastic Hertz collision, (4/5) B(2/5, 1/2) tau_0 (eq. 7)."""
+    return 1.4716375921623523*2**(1/5)*5**(2/5)*m_eff**(2/5)/(g**(1/5)*kappa**(2/5))
+
+
 def hertz_energy(xi, kappa):
     """Elastic energy (2/5) kappa xi^(5/2) [J]."""
     return (2/5)*kappa*xi**(5/2)

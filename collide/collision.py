@@ -160,26 +160,24 @@ def restitution(b, *, end="force", method="fast"):
     -------
     float or ndarray of float64
     """
-    check.choice("end", end, END_CRITERIA)
-    check.choice("method", method, METHODS)
-    bb = _check_b(b)
-    if method == "ode":
-        return collision(bb, end=end).e
-    from . import fast
-
-    return _shape_like(fast.restitution(bb, end), b)
+    return _evaluate(b, end, method, "e", "restitution")
 
 
 def duration(b, *, end="force", method="fast"):
     """Collision duration tau_c(b) in units of tau_0 (eq. 7)."""
+    return _evaluate(b, end, method, "duration", "duration")
+
+
+def _evaluate(b, end, method, field, fast_name):
+    """``field`` of :func:`collision` (``method="ode"``) or ``fast.<fast_name>``."""
     check.choice("end", end, END_CRITERIA)
     check.choice("method", method, METHODS)
     bb = _check_b(b)
     if method == "ode":
-        return collision(bb, end=end).duration
+        return getattr(collision(bb, end=end), field)
     from . import fast
 
-    return _shape_like(fast.duration(bb, end), b)
+    return _shape_like(getattr(fast, fast_name)(bb, end), b)
 
 
 def _material(m):

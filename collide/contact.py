@@ -16,6 +16,7 @@ from ._generated import (
     dimensionless_force,
     dimensionless_rhs,
     effective_mass,
+    elastic_duration,
     effective_radius,
     hertz_energy,
     hertz_kappa,
@@ -23,6 +24,7 @@ from ._generated import (
     normal_force_clipped,
     radius_F,
     sphere_mass,
+    sphere_inertia,
     tangential_force,
     tau0,
     xi0,
@@ -30,6 +32,6 @@ from ._generated import (
 
 __all__ = [
     "damping_b", "dimensionless_force", "dimensionless_rhs", "effective_mass",
-    "effective_radius", "hertz_energy", "hertz_kappa", "normal_force", "normal_force_clipped",
-    "radius_F", "sphere_mass", "tangential_force", "tau0", "xi0",
+    "effective_radius", "elastic_duration", "hertz_energy", "hertz_kappa", "normal_force", "normal_force_clipped",
+    "radius_F", "sphere_inertia", "sphere_mass", "tangential_force", "tau0", "xi0",
 ]

@@ -89,6 +89,8 @@ _POINTS = {
     "radius_F": ((s.R_i, s.R_j), s.F_printed, (0.03, 0.07)),
     "normal_force": ((s.xi, s.xi_dot, s.kappa, s.A), s.normal_force_expr, (1e-4, -0.3, 8e8, 2e-5)),
     "dimensionless_force": ((s.x, s.v, s.b), s.dimensionless_force_expr, (0.7, -0.4, 0.2)),
+    "sphere_inertia": ((s.m_i, s.R_i), s.sphere_inertia_expr, (0.52, 0.05)),
+    "elastic_duration": ((s.m_eff, s.kappa, s.g), s.elastic_duration * s.tau0, (0.5, 8e8, 1.2)),
 }
 
 

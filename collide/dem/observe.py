@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _validate as check
+from ..contact import sphere_inertia
 
 __all__ = ["Frames", "Profiles", "SteadyState", "disc_area_below", "density_profile",
            "velocity_profile", "kinetic_energy", "granular_temperature", "time_averaged_profiles",
@@ -194,7 +195,7 @@ def kinetic_energy(velocities, masses, spins=None, radii=None) -> float:
     m = np.asarray(masses, dtype=np.float64)
     ke = 0.5 * float(np.sum(m * np.sum(v * v, axis=-1)))
     if spins is not None:
-        ke += 0.5 * float(np.sum(0.4 * m * np.asarray(radii) ** 2 * np.asarray(spins) ** 2))
+        ke += 0.5 * float(np.sum(sphere_inertia(m, np.asarray(radii)) * np.asarray(spins) ** 2))
     return ke
 
 

@@ -41,6 +41,7 @@ import numpy as np
 
 from .. import _validate as check
 from .._dims import label, quantity
+from ..contact import sphere_mass
 from ..materials import Material, material as _material
 
 __all__ = ["Scene", "chute_scene", "scene_to_dict", "scene_from_dict", "default_gamma_t",
@@ -204,8 +205,6 @@ class Scene:
     @property
     def masses(self) -> np.ndarray:
         """(4/3) pi rho R^3 of the mobile spheres [kg]."""
-        from ..contact import sphere_mass
-
         return sphere_mass(self.material.rho, self.radii)
 
     @property
@@ -360,7 +359,7 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
     x = (k % per_row + 0.5) * spacing_x + rng.uniform(-jitter, jitter, n_particles)
     y = base_d.max() / 2 + d_max / 2 + 0.1 * d + (k // per_row) * spacing \
         + rng.uniform(-jitter, jitter, n_particles)
-    mean_mass = (4.0 / 3.0) * math.pi * mat.rho * (d / 2) ** 3
+    mean_mass = sphere_mass(mat.rho, d / 2)
     return Scene(
         positions=np.column_stack([x, y]), radii=diam / 2,
         base_positions=base_pos, base_radii=base_d / 2, length=length, material=mat,

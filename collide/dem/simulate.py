@@ -94,7 +94,8 @@ class Arrays:
         radii = np.concatenate([scene.radii, scene.base_radii])
         m = contact.sphere_mass(scene.material.rho, scene.radii)
         inv_m = np.concatenate([1.0 / m, np.zeros(scene.n_base)])
-        inv_I = np.concatenate([1.0 / (0.4 * m * scene.radii**2), np.zeros(scene.n_base)])
+        inv_I = np.concatenate([1.0 / contact.sphere_inertia(m, scene.radii),
+                                np.zeros(scene.n_base)])
         base = np.array(scene.base_positions, dtype=np.float64)
         base[:, 0] -= scene.length * np.floor(base[:, 0] / scene.length)
         return cls(radii=radii, inv_mass=inv_m, inv_inertia=inv_I, base_positions=base, n=scene.n)
@@ -283,7 +284,7 @@ def kinetic_energy(scene: Scene, state: State) -> tuple[float, float]:
     """Translational and rotational kinetic energy of the mobile spheres [J]."""
     m = contact.sphere_mass(scene.material.rho, scene.radii)
     trans = 0.5 * float(np.sum(m * np.sum(state.velocities**2, axis=1)))
-    rot = 0.5 * float(np.sum(0.4 * m * scene.radii**2 * state.spins**2))
+    rot = 0.5 * float(np.sum(contact.sphere_inertia(m, scene.radii) * state.spins**2))
     return trans, rot
 
 

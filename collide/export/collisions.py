@@ -78,7 +78,7 @@ def two_sphere_deck(folder, impact_speeds, material, radius_1, material_2=None, 
         E, nu = 1.5 * pr.kappa / math.sqrt(pr.r_eff), 0.0
     two_e_eff = 1.5 * pr.kappa / math.sqrt(pr.r_eff)  # = Y/(1-nu^2) for one material
     eta = pr.A * two_e_eff / m_eff
-    tau_c = 2.94 * (m_eff / pr.kappa) ** 0.4 * g ** -0.2  # elastic Hertz durations
+    tau_c = gen.elastic_duration(m_eff, pr.kappa, g)  # elastic Hertz durations
     if dt is None:
         dt = float(tau_c.min()) / steps_per_collision
     dt = check.positive("dt", dt)

@@ -79,7 +79,7 @@ def timestep_for(scene, dt: float | None = None) -> float:
     Uses :func:`collide.dem.resolve_timestep`, which also refuses a step above tau_c/20
     (a naively scaled scene that kept a fixed dt, say) with a ValueError. Where
     :mod:`collide.dem` cannot be imported: tau_c/50 of the two smallest spheres at
-    ``scene.impact_speed``, tau_c = 2.94 (m_eff/kappa)^(2/5) g^(-1/5) (elastic Hertz).
+    ``scene.impact_speed``, tau_c the elastic Hertz duration (``elastic_duration``, eq. 7).
     """
     try:
         from ..dem.simulate import resolve_timestep
@@ -93,7 +93,7 @@ def timestep_for(scene, dt: float | None = None) -> float:
     mat = scene.material
     kappa = gen.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, r / 2)
     m_eff = gen.effective_mass(*(2 * [gen.sphere_mass(mat.rho, r)]))
-    tau_c = 2.94 * (m_eff / kappa) ** 0.4 * scene.impact_speed ** -0.2
+    tau_c = gen.elastic_duration(m_eff, kappa, scene.impact_speed)
     return tau_c / 50.0
 
 
