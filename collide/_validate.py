@@ -1,5 +1,6 @@
-"""Input checks shared by every layer: a clear ``ValueError`` naming the
-parameter, its value and the valid range, never a NaN further down."""
+"""Input checks shared by every layer: a clear :class:`~collide.errors.InputError`
+(a ``ValueError``) naming the parameter, its value and the valid range, never a NaN
+further down."""
 
 from __future__ import annotations
 
@@ -8,11 +9,13 @@ import math
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = ["positive", "nonnegative", "finite", "in_range", "choice", "closest_names"]
 
 
 def _bad(name, value, valid):
-    raise ValueError(f"{name} = {value!r} is invalid: must be {valid}")
+    raise InputError(f"{name} = {value!r} is invalid: must be {valid}")
 
 
 def _as_array(name, value):
@@ -77,7 +80,7 @@ def choice(name, value, options):
     """``value`` must be one of ``options``; the error names the closest ones."""
     if value not in options:
         close = closest_names(str(value), options) or sorted(options)
-        raise ValueError(f"{name} = {value!r} is invalid: must be one of {sorted(options)}"
+        raise InputError(f"{name} = {value!r} is invalid: must be one of {sorted(options)}"
                          f" (closest: {', '.join(close)})")
     return value
 

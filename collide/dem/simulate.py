@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _validate as check
 from .. import contact
+from ..errors import SimulationError
 from .kernel import OK, OVERLAP, STATUS, make_advance, make_forces
 from .neighbours import build_verlet, min_length
 from .scene import Scene
@@ -26,10 +27,6 @@ __all__ = ["State", "Arrays", "SimulationError", "initial_state", "advance", "su
 STEPS_PER_COLLISION = 50
 #: :func:`collide.dem.run` refuses dt > tau_c * MAX_DT_FRACTION unless forced.
 MAX_DT_FRACTION = 1.0 / 20.0
-
-
-class SimulationError(RuntimeError):
-    """A run stopped: an overlap beyond ``scene.max_overlap`` or a non-finite state."""
 
 
 @dataclass(frozen=True, eq=False)
