@@ -269,30 +269,48 @@ def steady_state(times, values, window: float, tolerance: float = 2.0) -> Steady
 # --- results folders --------------------------------------------------------------------------
 def load_scene(folder):
     """The :class:`~collide.dem.Scene` stored in a results folder."""
+    from ..errors import ResultsFolderError
     from .scene import scene_from_dict
 
-    data = json.loads((Path(folder) / "scene.json").read_text())
-    return scene_from_dict(data["scene"])
+    path = Path(folder) / "scene.json"
+    try:
+        data = json.loads(path.read_text())
+        return scene_from_dict(data["scene"])
+    except FileNotFoundError:
+        raise ResultsFolderError(f"{path} is missing: {folder} is not a results folder "
+                                 "(or its scene.json was deleted; a resumed run rewrites it)") \
+            from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ResultsFolderError(f"{path} is unusable ({type(exc).__name__}: {exc}); a resumed "
+                                 "run rewrites it from its checkpoint") from None
 
 
 def load_series(folder) -> dict:
     """The time series of a results folder: ``{name: ndarray}`` (``t`` [s], energies [J], ...)."""
-    with np.load(Path(folder) / "series.npz") as f:
-        return {k: f[k] for k in f.files}
+    from .folder import load_npz
+
+    return load_npz(Path(folder) / "series.npz",
+                    what="a resumed run rewrites it from its checkpoint")
 
 
 def load_frames(folder, t_min: float | None = None, t_max: float | None = None) -> Frames:
-    """The frames of a results folder with t_min <= t <= t_max, in time order."""
+    """The frames of a results folder with t_min <= t <= t_max, in time order.
+
+    Each file's checksum is verified; a corrupt one is a
+    :class:`~collide.errors.ResultsFolderError` naming it.
+    """
     from .. import contact
+    from .folder import ResultsFolder, load_npz
 
     folder = Path(folder)
     scene = load_scene(folder)
     parts = []
-    for path in sorted((folder / "frames").glob("frames_*.npz")):
-        with np.load(path) as f:
-            t = f["times"]
-            if t.size and (t_max is None or t[0] <= t_max) and (t_min is None or t[-1] >= t_min):
-                parts.append({k: f[k] for k in f.files})
+    for _, path in ResultsFolder(folder).frames_files():
+        f = load_npz(path, what="resume the run (it falls back to the checkpoint before it) "
+                                "or rerun it in a new folder")
+        t = f["times"]
+        if t.size and (t_max is None or t[0] <= t_max) and (t_min is None or t[-1] >= t_min):
+            parts.append(f)
     n = scene.n
     if parts:
         cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

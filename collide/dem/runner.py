@@ -25,7 +25,7 @@ An interrupted run loses at most one checkpoint interval.
 from __future__ import annotations
 
 import json
-import os
+import math
 import platform
 import subprocess
 import sys
@@ -38,14 +38,13 @@ import numpy as np
 from .. import _validate as check
 from .. import contact
 from . import observe
+from ..errors import InputError, ResultsFolderError, SimulationError
+from .folder import ResultsFolder
 from .scene import Scene, scene_to_dict
-from .simulate import (Arrays, SimulationError, State, advance, initial_state,
-                       resolve_timestep)
+from .simulate import Arrays, State, advance, initial_state, resolve_timestep
 
 __all__ = ["run", "RunResult", "code_version", "load_checkpoint"]
 
-_STATE_FIELDS = ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
-                 "previous_accelerations", "previous_angular_accelerations")
 _SERIES = ("t", "kinetic_translational", "kinetic_rotational", "temperature", "mean_vx",
            "mean_height", "max_compression")
 
@@ -112,25 +111,10 @@ def code_version() -> dict:
             "numpy": np.__version__, "numba": numba.__version__}
 
 
-def _atomic_savez(path: Path, **arrays):
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
-
-
-def _atomic_text(path: Path, text: str):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def load_checkpoint(folder) -> tuple[State, dict]:
-    """The state and bookkeeping of a results folder's checkpoint."""
-    with np.load(Path(folder) / "checkpoint.npz") as f:
-        state = State(step=int(f["step"]), time=float(f["time"]),
-                      **{k: f[k] for k in _STATE_FIELDS})
-        meta = json.loads(str(f["meta"]))
-    return state, meta
+    """The state and bookkeeping of a results folder's newest usable checkpoint."""
+    ck = ResultsFolder(folder).load_checkpoint()
+    return ck.state, dict(ck.meta, n_series=len(ck.series))
 
 
 def _sample(scene, state, masses, bin_width, max_compression):
@@ -147,6 +131,41 @@ def _sample(scene, state, masses, bin_width, max_compression):
     return frame, row
 
 
+def _grid(scene, duration, dt):
+    """Steps per output, outputs per checkpoint and total steps: the run ends on the first
+    output at or after ``duration`` (never short of it)."""
+    spo = max(1, int(round(scene.output_interval / dt)))
+    period = spo * dt
+    opc = max(1, int(round(scene.checkpoint_interval / period)))
+    if not math.isfinite(duration / period) or duration / period > 2**53 / spo:
+        raise InputError(f"duration = {duration!r} is invalid: it needs more than 2**53 steps "
+                         f"of dt = {dt:.4g} s (must be <= {2**53 * dt / 10:.4g} s)")
+    # the first output at or after duration (to rounding: 1e-12 of it)
+    outputs = int(math.ceil(duration / period))
+    while outputs > 0 and (outputs - 1) * spo * dt >= duration * (1 - 1e-12):
+        outputs -= 1
+    while outputs * spo * dt < duration * (1 - 1e-12):
+        outputs += 1
+    return spo, opc, outputs * spo
+
+
+def _check_finite(scene, state, row, good):
+    """A non-finite observable stops the run (the state is not trusted past it)."""
+    for name, value in zip(_SERIES, row):
+        if not math.isfinite(value):
+            raise SimulationError(
+                f"non-finite {name} = {value} at t = {state.time:.6g} s (step {state.step}): "
+                "the state left the valid range, the time step is probably too large",
+                state=good, failure={"check": "non-finite observable", "observable": name,
+                                     "time": state.time, "step": state.step})
+
+
+def _interrupted(exc):
+    """Ctrl-C while numba runs surfaces as a SystemError whose context is the interrupt."""
+    return isinstance(exc, KeyboardInterrupt) or (
+        isinstance(exc, SystemError) and isinstance(exc.__context__, KeyboardInterrupt))
+
+
 def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | None = None,
         force: bool = False, progress: bool = True, resume: bool = True,
         steady_window: float | None = None) -> RunResult:
@@ -158,22 +177,26 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     duration : float, optional
         Simulated time to reach, counted from t = 0 [s]; default ``scene.duration``;
         rounded up to a whole number of output intervals, each of
-        ``round(output_interval / dt)`` steps.
+        ``round(output_interval / dt)`` steps (at least one): the run ends on the
+        first output at or after ``duration``.
         Calling again on the same folder with a longer duration extends the run.
     out : str or Path, optional
-        Results folder (created; see the module docstring). ``None``: keep
-        everything in memory, write nothing.
+        Results folder (created; see the module docstring and
+        :mod:`collide.dem.folder`). ``None``: keep everything in memory, write nothing.
     dt : float, optional
-        Time step [s]; default ``scene.dt``, else :func:`suggest_timestep`.
+        Time step [s]; default ``scene.dt``, else the largest step at most
+        :func:`suggest_timestep` that divides ``scene.output_interval`` (as
+        :func:`collide.export.lammps` does), so outputs fall on its multiples.
     force : bool
-        Run even when dt exceeds tau_c/20 (otherwise a ValueError names both).
+        Run even when dt exceeds tau_c/20 (otherwise an InputError names both).
+        A forced step is still watched: the failure checks below stop the run.
     progress : bool
         Show a tqdm progress bar with simulated time and speed (on stderr).
     resume : bool
         Continue from the folder's checkpoint (same scene and dt required);
         ``False`` refuses a folder that already holds one.
     steady_window : float, optional
-        Window of the kinetic-energy steady-state test [s]; default the last
+        Window of the kinetic-energy steady-state test [s], > 0; default the last
         quarter of the duration (at least three outputs).
 
     Returns
@@ -183,145 +206,133 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     Raises
     ------
     SimulationError
-        On an overlap beyond ``scene.max_overlap`` or a non-finite state; the
+        On a failure check of :func:`advance` (an overlap beyond
+        ``scene.max_overlap``, a non-finite state) or a non-finite observable; the
         folder keeps its last good checkpoint and gains ``failure.json`` and
         ``failed_state.npz``.
+    ResultsFolderError
+        A folder that is locked by another process, of another scene, or corrupt
+        beyond its previous checkpoint (the message names the file).
+    KeyboardInterrupt
+        Ctrl-C: the last completed output is checkpointed first; the message says
+        where the run stopped; calling again resumes.
     """
+    if not isinstance(scene, Scene):
+        raise InputError(f"scene = {type(scene).__name__} is invalid: must be a "
+                         "collide.dem.Scene (e.g. chute_scene())")
+    for name, flag in (("force", force), ("progress", progress), ("resume", resume)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise InputError(f"{name} = {flag!r} is invalid: must be True or False")
     duration = scene.duration if duration is None else check.nonnegative("duration", duration)
+    if steady_window is not None:
+        steady_window = check.positive("steady_window", steady_window)
+    auto = dt is None and scene.dt is None
     dt = resolve_timestep(scene, dt, force=force)
-    steps_per_output = max(1, int(round(scene.output_interval / dt)))
-    outputs_per_ckpt = max(1, int(round(scene.checkpoint_interval / (steps_per_output * dt))))
-    # runs end on an output: duration is rounded up to the output grid
-    outputs = int(np.ceil(duration / scene.output_interval * (1 - 1e-9)))
-    total_steps = outputs * steps_per_output
+    if auto:  # the largest step <= the suggestion that divides the output interval
+        dt = scene.output_interval / math.ceil(scene.output_interval / dt * (1 - 1e-12))
+    folder = None if out is None else ResultsFolder(out)
+    if folder is None:
+        return _run(scene, duration, dt, None, resume, progress, steady_window)
+    with folder.lock():
+        return _run(scene, duration, dt, folder, resume, progress, steady_window)
+
+
+def _run(scene, duration, dt, folder, resume, progress, steady_window):
     arrays = Arrays.of(scene)
     masses = contact.sphere_mass(scene.material.rho, scene.radii)
     bin_width = 0.2 * float(np.mean(scene.radii))
-    folder = None if out is None else Path(out)
     fingerprint = scene.fingerprint()
     version = code_version() if folder is not None else None
-    scene_json = json.dumps(scene_to_dict(scene))
 
-    state, chunk, series, resumed_from = None, 0, [], None
-    if folder is not None:
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "frames").mkdir(exist_ok=True)
-        if (folder / "checkpoint.npz").exists():
-            if not resume:
-                raise ValueError(f"out = {str(folder)!r} is invalid: it holds a checkpoint "
-                                 "(pass resume=True or use a new folder)")
-            stored = json.loads((folder / "scene.json").read_text())
-            if stored.get("fingerprint") != fingerprint:
-                raise ValueError(f"out = {str(folder)!r} is invalid: it holds a run of a "
-                                 "different scene (must be the same scene to resume)")
-            state, meta = load_checkpoint(folder)
-            if not np.isclose(meta["dt"], dt, rtol=1e-12, atol=0):
-                raise ValueError(f"dt = {dt!r} is invalid: the checkpoint was made with "
-                                 f"dt = {meta['dt']!r} (must match to resume)")
-            dt = meta["dt"]
-            chunk = meta["chunk"]
-            old = observe.load_series(folder) if (folder / "series.npz").exists() else {}
-            series = [tuple(old[k][i] for k in _SERIES) for i in range(meta["n_series"])] \
-                if old else []
-            for path in (folder / "frames").glob("frames_*.npz"):
-                if int(path.stem.split("_")[1]) >= chunk:
-                    path.unlink()
-            resumed_from = state.time
-        else:
-            _atomic_text(folder / "scene.json", json.dumps(
-                {"fingerprint": fingerprint, "scene": scene_to_dict(scene)}, indent=1))
-            _atomic_text(folder / "version.json", json.dumps(version, indent=1))
+    state, series, resumed_from = None, [], None
+    if folder is not None and folder.has_checkpoint():
+        if not resume:
+            raise ResultsFolderError(f"out = {str(folder.path)!r} is invalid: it holds a "
+                                     "checkpoint (pass resume=True or use a new folder)")
+        ck = folder.resume(fingerprint)
+        if not np.isclose(ck.meta["dt"], dt, rtol=1e-12, atol=0):
+            raise InputError(f"dt = {dt!r} is invalid: the checkpoint in {ck.path} was made "
+                             f"with dt = {ck.meta['dt']!r} (must match to resume)")
+        dt, state, series = ck.meta["dt"], ck.state, [tuple(r) for r in ck.series]
+        folder.write_series(_SERIES, _rows(series))
+        resumed_from = state.time
+    elif folder is not None:
+        folder.start({"fingerprint": fingerprint, "scene": scene_to_dict(scene)}, version)
+    spo, opc, total_steps = _grid(scene, duration, dt)
     if state is None:
         state = initial_state(scene)
     frames_mem, pending = [], []
     if state.step == 0 and not series:
         frame, row = _sample(scene, state, masses, bin_width, 0.0)
+        _check_finite(scene, state, row, state)
         pending.append(frame)
         series.append(row)
+    meta = {"dt": dt, "fingerprint": fingerprint, "version": version,
+            "scene": json.dumps(scene_to_dict(scene))}
+    saved = {"step": None, "time": None}
 
-    def write_checkpoint():
-        nonlocal chunk, pending
+    def checkpoint():
         if folder is None:
             frames_mem.extend(pending)
-            pending = []
-            return
-        if pending:
-            _atomic_savez(folder / "frames" / f"frames_{chunk:05d}.npz",
-                          times=np.array([f[0] for f in pending]),
-                          positions=np.array([f[1] for f in pending]),
-                          velocities=np.array([f[2] for f in pending]),
-                          spins=np.array([f[3] for f in pending]))
-            chunk += 1
-        pending = []
-        arr = np.array(series, dtype=np.float64).reshape(-1, len(_SERIES))
-        _atomic_savez(folder / "series.npz", **{k: arr[:, i] for i, k in enumerate(_SERIES)})
-        meta = {"dt": dt, "chunk": chunk, "n_series": len(series), "fingerprint": fingerprint,
-                "version": version}
-        _atomic_savez(folder / "checkpoint.npz", step=state.step, time=state.time,
-                      meta=json.dumps(meta), scene=scene_json,
-                      **{k: getattr(state, k) for k in _STATE_FIELDS})
+        else:
+            folder.save(state, pending, _SERIES, _rows(series), meta)
+        pending.clear()
+        saved.update(step=state.step, time=state.time)
 
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=round(total_steps * dt, 9), initial=round(state.step * dt, 9),
-                   unit="s", unit_scale=False, desc=f"{scene.name} (simulated s)",
-                   file=sys.stderr, dynamic_ncols=True,
-                   bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}"
-                              "{postfix}]")
-    stats = {}
-    cap = None
+    bar = _progress_bar(scene, total_steps, state.step, dt) if progress else None
+    stats, cap, wall, steps0 = {}, None, 0.0, state.step
     advance(scene, state, 0, dt, arrays=arrays)  # compile or load the kernel outside the clock
-    wall = 0.0
-    steps0 = state.step
     try:
-        if state.step == 0 and folder is not None and not (folder / "checkpoint.npz").exists():
-            write_checkpoint()
+        if folder is not None and resumed_from is None:
+            checkpoint()
         while state.step < total_steps:
-            n = min(steps_per_output - state.step % steps_per_output, total_steps - state.step)
+            n = min(spo - state.step % spo, total_steps - state.step)
             t0 = time.perf_counter()
-            try:
-                state = advance(scene, state, n, dt, arrays=arrays, nbr_capacity=cap, stats=stats)
-            except SimulationError as exc:
-                if folder is not None:
-                    fs = exc.failed_state
-                    _atomic_text(folder / "failure.json", json.dumps(
-                        {"error": str(exc), "time": fs.time, "step": fs.step}, indent=1))
-                    _atomic_savez(folder / "failed_state.npz", step=fs.step, time=fs.time,
-                                  **{k: getattr(fs, k) for k in _STATE_FIELDS})
-                raise
+            new = advance(scene, state, n, dt, arrays=arrays, nbr_capacity=cap, stats=stats)
             wall += time.perf_counter() - t0
             cap = stats.get("capacity")
-            if state.step % steps_per_output == 0:
-                frame, row = _sample(scene, state, masses, bin_width, stats["max_compression"])
+            if new.step % spo == 0:
+                frame, row = _sample(scene, new, masses, bin_width, stats["max_compression"])
+                _check_finite(scene, new, row, state)
                 pending.append(frame)
                 series.append(row)
-            if state.step % (steps_per_output * outputs_per_ckpt) == 0 \
-                    or state.step == total_steps:
-                write_checkpoint()
+            state = new
+            if state.step % (spo * opc) == 0 or state.step == total_steps:
+                checkpoint()
             if bar is not None:
-                bar.n = round(state.step * dt, 9)
-                speed = (state.step - steps0) * scene.n / wall if wall > 0 else 0.0
-                bar.set_postfix_str(f"{speed / 1e6:.1f}M particle-steps/s, "
-                                    f"{(state.step - steps0) * dt / max(wall, 1e-9):.3g} sim s/s",
-                                    refresh=True)
-        write_checkpoint()
+                _show(bar, state, dt, scene.n, steps0, wall)
+        if saved["step"] != state.step or pending:
+            checkpoint()
+    except SimulationError as exc:
+        if folder is not None:
+            path = folder.write_failure(exc, saved["time"])
+            exc.args = (f"{exc.args[0] if exc.args else exc}; details in {path}, the last good "
+                        f"checkpoint (t = {saved['time']:.6g} s) is kept",)
+        raise
+    except BaseException as exc:
+        if not _interrupted(exc):
+            raise
+        where = f"stopped at t = {state.time:.6g} s (step {state.step}) of {total_steps * dt:.6g} s"
+        if folder is not None and state.step % spo == 0 and saved["step"] != state.step:
+            checkpoint()  # nothing done is lost: the last completed output is kept
+        if folder is None:
+            raise KeyboardInterrupt(f"run {where}; nothing was saved (out=None)") from None
+        raise KeyboardInterrupt(f"run {where}; checkpoint at t = {saved['time']:.6g} s kept in "
+                                f"{folder.path}: run the same command again to resume") from None
     finally:
         if bar is not None:
             bar.close()
 
-    arr = np.array(series, dtype=np.float64).reshape(-1, len(_SERIES))
-    series_d = {k: arr[:, i] for i, k in enumerate(_SERIES)}
+    series_d = {k: v for k, v in zip(_SERIES, _rows(series).T)}
     if folder is None:
         fr = frames_mem
         frames = observe.Frames(np.array([f[0] for f in fr]), np.array([f[1] for f in fr]),
                                 np.array([f[2] for f in fr]), np.array([f[3] for f in fr]),
                                 scene.radii, masses, scene.length, scene.base_level)
     else:
-        frames = observe.load_frames(folder)
+        frames = observe.load_frames(folder.path)
     window = steady_window if steady_window is not None else \
-        max(0.25 * duration, 2.5 * steps_per_output * dt)
+        max(0.25 * duration, 2.5 * spo * dt)
     steady = None
     t = series_d["t"]
     if (t >= t[-1] - window).sum() >= 3:
@@ -329,12 +340,33 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
                                       + series_d["kinetic_rotational"], window)
     speed = (state.step - steps0) * scene.n / wall if wall > 0 else 0.0
     result = RunResult(scene=scene, state=state, dt=dt, series=series_d, frames=frames,
-                       folder=folder, steady=steady, wall_time=wall,
-                       particle_steps_per_second=speed, resumed_from=resumed_from,
-                       stats=dict(stats))
+                       folder=None if folder is None else folder.path, steady=steady,
+                       wall_time=wall, particle_steps_per_second=speed,
+                       resumed_from=resumed_from, stats=dict(stats))
     if folder is not None:
-        _atomic_text(folder / "summary.json", json.dumps(summary(result), indent=1))
+        folder.write_json("summary.json", summary(result))
     return result
+
+
+def _rows(series) -> np.ndarray:
+    return np.array(series, dtype=np.float64).reshape(-1, len(_SERIES))
+
+
+def _progress_bar(scene, total_steps, step, dt):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=round(total_steps * dt, 9), initial=round(step * dt, 9), unit="s",
+                unit_scale=False, desc=f"{scene.name} (simulated s)", file=sys.stderr,
+                dynamic_ncols=True,
+                bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}{postfix}]")
+
+
+def _show(bar, state, dt, n, steps0, wall):
+    bar.n = round(state.step * dt, 9)
+    speed = (state.step - steps0) * n / wall if wall > 0 else 0.0
+    bar.set_postfix_str(f"{speed / 1e6:.1f}M particle-steps/s, "
+                        f"{(state.step - steps0) * dt / max(wall, 1e-9):.3g} sim s/s",
+                        refresh=True)
 
 
 def summary(result: RunResult) -> dict:

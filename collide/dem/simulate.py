@@ -207,10 +207,11 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
         what = (f"spheres {bi} and {bj} overlap by {worst:.3g} of the smaller radius "
                 f"(max_overlap = {scene.max_overlap})" if status == OVERLAP
                 else f"sphere {bi} has a non-finite position, velocity or spin")
-        err = SimulationError(f"{STATUS[status]} at t = {t_fail:.6g} s (step {state.step + done}):"
-                              f" {what}; dt = {dt:.3g} s is probably too large")
-        err.failed_state = State(step=state.step + done, time=t_fail, positions=pos[:n], **rest)
-        raise err
+        raise SimulationError(f"{STATUS[status]} at t = {t_fail:.6g} s (step {state.step + done}):"
+                              f" {what}; dt = {dt:.3g} s is probably too large", state=state,
+                              failure={"check": STATUS[status], "time": t_fail,
+                                       "step": state.step + done, "spheres": [int(bi), int(bj)],
+                                       "value": float(worst)})
     return State(step=state.step + nsteps, time=(state.step + nsteps) * dt, positions=pos[:n],
                  **rest)
 
