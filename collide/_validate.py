@@ -11,7 +11,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["positive", "nonnegative", "finite", "in_range", "choice", "closest_names"]
+__all__ = ["positive", "nonnegative", "finite", "in_range", "choice", "closest_names", "number",
+           "integer", "flag", "result"]
 
 
 def _bad(name, value, valid):
@@ -87,6 +88,51 @@ def choice(name, value, options):
 
 def is_number(value) -> bool:
     return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+
+
+def number(name, value) -> float:
+    """A real scalar (int or float, not bool, str, complex or an array) as float."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+            value, (int, float, np.integer, np.floating)) and not (
+            isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"):
+        raise InputError(f"{name} = {value!r} is invalid: must be a real number "
+                         f"(got {type(value).__name__})")
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond float range
+        raise InputError(f"{name} = {value!r} is invalid: must be a finite real number") from None
+
+
+def integer(name, value, lo=None, hi=None) -> int:
+    """An integer (not bool, not a float) with lo <= value <= hi."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} = {value!r} is invalid: must be an integer "
+                         f"(got {type(value).__name__})")
+    value = int(value)
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        rng = (f">= {lo}" if hi is None else f"<= {hi}" if lo is None else f"in [{lo}, {hi}]")
+        raise InputError(f"{name} = {value!r} is invalid: must be an integer {rng}")
+    return value
+
+
+def flag(name, value) -> bool:
+    """True or False (a bool or NumPy bool only)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{name} = {value!r} is invalid: must be True or False")
+    return bool(value)
+
+
+def result(name, value, cause, valid):
+    """A derived quantity that must be finite and > 0; else the input that caused it is named.
+
+    ``cause`` is ``(parameter, value)`` the user gave; ``valid`` its valid range in words.
+    """
+    arr = np.asarray(value, dtype=np.float64)
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        bad = float(arr[~(np.isfinite(arr) & (arr > 0))].flat[0]) if arr.ndim else float(arr)
+        raise InputError(f"{cause[0]} = {cause[1]!r} is invalid: it makes {name} = {bad!r} "
+                         f"(must be {valid})")
+    return value
 
 
 del math

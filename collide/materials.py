@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from . import _generated as gen
 from . import _validate as check
 from ._dims import label, quantity
+from .errors import InputError
 
 __all__ = ["Material", "Pair", "MATERIALS", "material", "pair"]
 
@@ -102,7 +103,7 @@ def pair(material_1, radius_1, material_2=None, radius_2=None, *, A=None) -> Pai
     kappa = gen.hertz_kappa(material_1.Y, material_1.nu, material_2.Y, material_2.nu, r_eff)
     if A is None:
         if material_1.A != material_2.A:
-            raise ValueError(
+            raise InputError(
                 f"A = ({material_1.A!r}, {material_2.A!r}) is invalid: the two materials must "
                 "share one dissipative constant, or pass A= for the pair")
         A = material_1.A
@@ -149,6 +150,6 @@ def material(name: str) -> Material:
     key = _ALIASES.get(key, key)
     if key not in MATERIALS:
         close = check.closest_names(key, list(MATERIALS) + list(_ALIASES))
-        raise ValueError(f"material = {name!r} is unknown: must be one of {sorted(MATERIALS)}"
+        raise InputError(f"material = {name!r} is unknown: must be one of {sorted(MATERIALS)}"
                          f" (closest: {', '.join(close) or 'none'})")
     return MATERIALS[key]

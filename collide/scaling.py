@@ -26,7 +26,7 @@ from . import symbolic
 from ._dims import dims_of, label, quantity
 from .materials import MATERIALS, Material
 
-__all__ = ["System", "scale", "naive_scale", "scale_factor", "find_analogue", "Analogue",
+__all__ = ["System", "scale", "naive_scale", "scale_factor", "alpha_range", "find_analogue", "Analogue",
            "table1", "PAPER_TABLE1"]
 
 
@@ -70,21 +70,69 @@ def _transform(obj, alpha: float, naive: bool):
     return dataclasses.replace(obj, **changes)
 
 
+#: scaled quantities stay within these magnitudes (so products of a few stay finite)
+_BOUNDS = (1e-100, 1e100)
+
+
+def _factors(obj, naive):
+    """(|value|, exponent) of every nonzero scaled number in ``obj`` (nested dataclasses too)."""
+    out = []
+    for name, (dim, is_material) in dims_of(obj).items():
+        value = getattr(obj, name)
+        if dataclasses.is_dataclass(value):
+            if not (naive and isinstance(value, Material)):
+                out += _factors(value, naive)
+        elif dim is not None and not (naive and is_material) and value is not None:
+            p = _exponent(tuple(dim))
+            arr = np.abs(np.asarray(value, dtype=np.float64)).ravel()
+            arr = arr[np.isfinite(arr) & (arr > 0)]
+            if p != 0 and arr.size:
+                out += [(float(arr.min()), p), (float(arr.max()), p)]
+    return out
+
+
+def alpha_range(system, naive: bool = False) -> tuple[float, float]:
+    """The scale factors alpha for which every scaled quantity of ``system`` stays within
+    1e-100 .. 1e100 in magnitude (the valid range of ``alpha`` for :func:`scale`)."""
+    lo, hi = -np.inf, np.inf
+    for v, p in _factors(system, naive):
+        a = (math.log(_BOUNDS[0]) - math.log(v)) / p
+        b = (math.log(_BOUNDS[1]) - math.log(v)) / p
+        a, b = min(a, b), max(a, b)
+        lo, hi = max(lo, a), min(hi, b)
+    return math.exp(lo) if lo > -np.inf else 0.0, math.exp(hi) if hi < np.inf else np.inf
+
+
+def _alpha(system, alpha, naive):
+    alpha = check.positive("alpha", check.number("alpha", alpha))
+    if not dataclasses.is_dataclass(system) or isinstance(system, type):
+        from .errors import InputError
+
+        raise InputError(f"system = {type(system).__name__} is invalid: must be a dataclass "
+                         "with dimension-tagged fields (Material, System, Scene)")
+    lo, hi = alpha_range(system, naive)
+    if not lo <= alpha <= hi:
+        from .errors import InputError
+
+        raise InputError(f"alpha = {alpha!r} is invalid: must be in [{lo:.3g}, {hi:.3g}] for "
+                         f"this system (beyond, a scaled quantity leaves 1e-100 .. 1e100)")
+    return alpha
+
+
 def scale(system, alpha: float):
     """The faithfully scaled system S' of Table II (a new object).
 
     Every declared quantity is multiplied by alpha^(a + b/2 + 3c); its time unit
     is sqrt(alpha) times the original's (``system.time`` scales so, and
-    :func:`scale_factor` ``((0, 1, 0), alpha)`` gives the factor).
+    :func:`scale_factor` ``((0, 1, 0), alpha)`` gives the factor). ``alpha`` must
+    keep every scaled quantity within 1e-100 .. 1e100 (:func:`alpha_range`).
     """
-    alpha = check.positive("alpha", alpha)
-    return _transform(system, alpha, naive=False)
+    return _transform(system, _alpha(system, alpha, False), naive=False)
 
 
 def naive_scale(system, alpha: float):
     """Scale lengths (and times by sqrt(alpha)) only, keeping the material."""
-    alpha = check.positive("alpha", alpha)
-    return _transform(system, alpha, naive=True)
+    return _transform(system, _alpha(system, alpha, True), naive=True)
 
 
 @dataclass(frozen=True)
@@ -143,7 +191,12 @@ def find_analogue(material: Material, alpha: float, candidates=None) -> list[Ana
     material through A E^(2/5) (eq. 8), so with the required A the mismatch
     changes b by (E_candidate/E_required)^(2/5) - 1.
     """
-    alpha = check.positive("alpha", alpha)
+    if not isinstance(material, Material):
+        from .errors import InputError
+
+        raise InputError(f"material = {material!r} is invalid: must be a Material "
+                         "(e.g. collide.material('chute'))")
+    alpha = _alpha(material, alpha, False)
     # the paper's chute material is a model, not a material one can buy
     candidates = [m for m in MATERIALS.values() if m.name != "chute"] if candidates is None else (
         candidates.values() if isinstance(candidates, dict) else candidates)
@@ -153,12 +206,12 @@ def find_analogue(material: Material, alpha: float, candidates=None) -> list[Ana
     out = []
     for cand in candidates:
         ratio = cand.elastic_constant / required
-        out.append(Analogue(
+        out.append((abs(math.log(cand.elastic_constant) - math.log(required)), Analogue(
             name=cand.name, elastic_constant=cand.elastic_constant,
             relative_mismatch=ratio - 1.0, required_A=target.A,
-            b_relative_change=ratio**b_power - 1.0, material=cand))
-    out.sort(key=lambda a: abs(math.log1p(a.relative_mismatch)))
-    return out
+            b_relative_change=ratio**b_power - 1.0, material=cand)))
+    out.sort(key=lambda t: t[0])
+    return [a for _, a in out]
 
 
 #: The paper's Table I as printed, in SI units (m, kg/m^3, Pa, s).

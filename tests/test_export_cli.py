@@ -36,7 +36,7 @@ def test_run_without_lmp_names_the_package(tmp_path, capsys, monkeypatch):
     main(["export", "lammps", "--out", str(tmp_path), *SMALL])
     capsys.readouterr()
     monkeypatch.setenv("COLLIDE_LMP", "no-such-lmp-binary")
-    assert main(["lammps-run", str(tmp_path)]) == 2
+    assert main(["lammps-run", str(tmp_path)]) == 4  # ExternalToolError (issue 9)
     assert "lammps" in capsys.readouterr().err.lower()
     assert "apt-get install lammps" in LAMMPS_PACKAGE
 

@@ -7,10 +7,11 @@ from . import print_json
 
 def register(sub):
     p = sub.add_parser("chute", help="run the inclined-plane flow of the paper (2D DEM)")
-    p.add_argument("--alpha", type=float, default=1.0,
-                   help="length scale factor alpha > 0 (default 1: the original system)")
+    p.add_argument("--alpha", type=float, default=None,
+                   help="length scale factor alpha > 0 (default: the original system)")
     p.add_argument("--naive", action="store_true",
-                   help="scale lengths only and keep the material (incorrect scaling)")
+                   help="with --alpha: scale lengths only and keep the material (incorrect "
+                        "scaling)")
     p.add_argument("--particles", type=int, default=1000, help="mobile spheres (default 1000)")
     p.add_argument("--duration", type=float, default=20.0,
                    help="simulated time of the ORIGINAL system [s] (default 20); the scaled "
@@ -23,7 +24,13 @@ def register(sub):
     p.add_argument("--out", default=None,
                    help="results folder (default runs/chute_a<alpha>[_naive]_n<N>); "
                         "a folder with a checkpoint resumes")
-    p.add_argument("--force", action="store_true", help="run even if dt > tau_c/20")
+    p.add_argument("--dt", type=float, default=None,
+                   help="time step [s] of the run as simulated (the scaled system's own "
+                        "time); default: the largest step <= tau_c/50 that divides the output "
+                        "interval")
+    p.add_argument("--force", action="store_true",
+                   help="with --dt: run even if dt > tau_c/20 (the run is still watched: a "
+                        "failure check stops it, exit 3)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
@@ -34,19 +41,29 @@ def run(args):
 
     from .. import _validate as check
     from ..dem import chute_scene, run as run_scene, summary
+    from ..errors import InputError
     from ..scaling import naive_scale, scale
 
-    alpha = check.positive("alpha", args.alpha)
+    if args.naive and args.alpha is None:
+        raise InputError("naive = True is invalid without --alpha: give the scale factor")
+    if args.force and args.dt is None:
+        raise InputError("force = True is invalid without --dt: the default step is always safe")
+    alpha = 1.0 if args.alpha is None else check.positive("alpha", args.alpha)
     duration = check.positive("duration", args.duration)
+    interval = check.positive("output_interval", args.output_interval)
+    if interval > duration:
+        raise InputError(f"output_interval = {interval!r} is invalid: must be <= duration = "
+                         f"{duration!r} s")
+    ckpt = check.nonnegative("checkpoint_interval", args.checkpoint_interval)
+    dt = None if args.dt is None else check.positive("dt", args.dt)
     base = chute_scene(n_particles=args.particles, seed=args.seed, duration=duration,
-                       output_interval=check.positive("output_interval", args.output_interval),
-                       checkpoint_interval=check.positive("checkpoint_interval",
-                                                          args.checkpoint_interval))
-    scene = base if alpha == 1.0 else (naive_scale if args.naive else scale)(base, alpha)
+                       output_interval=interval, checkpoint_interval=ckpt)
+    scaled = args.alpha is not None
+    scene = (naive_scale if args.naive else scale)(base, alpha) if scaled else base
     # dt = None: suggest_timestep on the scaled scene (safe for naive scaling too)
     scene = scene.replace(dt=None, name=f"chute alpha={alpha:g}{' naive' if args.naive else ''}")
     out = args.out or f"runs/chute_a{alpha:g}{'_naive' if args.naive else ''}_n{args.particles}"
-    result = run_scene(scene, out=out, force=args.force, progress=not args.no_progress)
+    result = run_scene(scene, out=out, dt=dt, force=args.force, progress=not args.no_progress)
     info = summary(result)
     info.update(alpha=alpha, naive=bool(args.naive), time_factor=math.sqrt(alpha),
                 original_duration=duration)

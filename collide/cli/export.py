@@ -15,6 +15,7 @@ the third prints the time-averaged density profile, computed by
 from __future__ import annotations
 
 from . import print_json
+from ..errors import InputError
 
 SCENES = ("chute",)
 
@@ -62,14 +63,14 @@ def build_scene(name, alpha=None, naive=False, n_particles=1000, duration=None,
     from ..scaling import naive_scale, scale
 
     check.choice("scene", name, SCENES)
+    if naive and alpha is None:
+        raise InputError("naive = True is invalid without --alpha: give the scale factor")
     kw = {}
     if duration is not None:
         kw["duration"] = check.positive("duration", duration)
     if output_interval is not None:
         kw["output_interval"] = check.positive("output_interval", output_interval)
     scene = chute_scene(n_particles=n_particles, seed=seed, **kw)
-    if naive and alpha is None:
-        raise ValueError("naive = True is invalid without --alpha: give the scale factor")
     if alpha is not None:
         alpha = check.positive("alpha", alpha)
         scene = (naive_scale if naive else scale)(scene, alpha)
@@ -106,13 +107,15 @@ def run_lammps_cli(args):
     from ..export import density_profile_of, lammps_frames, run_lammps, write_results
 
     folder = Path(args.folder)
+    if args.no_run and not args.profile:
+        raise InputError("no_run = True is invalid without --profile: there is nothing to do")
     if not (folder / "in.lammps").is_file():
-        raise ValueError(f"folder = {args.folder!r} is invalid: it holds no in.lammps "
+        raise InputError(f"folder = {args.folder!r} is invalid: it holds no in.lammps "
                          "(write one with `collide export lammps`)")
     out = {"folder": str(folder), "log": str(folder / "log.lammps")}
     if args.no_run:
         if not (folder / "traj.lammpstrj").is_file():
-            raise ValueError(f"folder = {args.folder!r} is invalid with --no-run: it holds no "
+            raise InputError(f"folder = {args.folder!r} is invalid with --no-run: it holds no "
                              "finished run (traj.lammpstrj); run `collide lammps-run` first")
     else:
         res = run_lammps(folder, np=args.np, lmp=args.lmp)

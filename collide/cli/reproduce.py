@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..errors import InputError
+
 #: the scripts, in the order they run (cheap first; fig2 before fig1, which reuses its run)
 SCRIPTS = ["table1_materials", "table2_scaling", "plexiglass_example", "restitution_vs_alpha",
            "work_precision", "fig2_density_profile", "fig1_snapshot"]
@@ -29,7 +31,7 @@ def figures_dir() -> Path:
         cand = parent / "paper_figures"
         if (cand / "_common.py").is_file():
             return cand
-    raise ValueError("paper_figures/ is not found: `collide reproduce` needs a clone of the "
+    raise InputError("paper_figures/ is not found: `collide reproduce` needs a clone of the "
                      "repository installed with `pip install -e .`")
 
 
@@ -38,7 +40,7 @@ def load(name: str, directory: Path | None = None):
     directory = figures_dir() if directory is None else directory
     path = directory / f"{name}.py"
     if not path.is_file():
-        raise ValueError(f"script = {name!r} is unknown: no {path}")
+        raise InputError(f"script = {name!r} is unknown: no {path}")
     if str(directory) not in sys.path:
         sys.path.insert(0, str(directory))
     spec = importlib.util.spec_from_file_location(f"paper_figures_{name}", path)
@@ -52,11 +54,11 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True) 
     from tqdm.auto import tqdm
 
     if quick and full:
-        raise ValueError("quick and full are exclusive: pick one size")
+        raise InputError("quick and full are exclusive: pick one size")
     names = list(SCRIPTS) if not names else list(names)
     unknown = [n for n in names if n not in SCRIPTS]
     if unknown:
-        raise ValueError(f"script = {unknown[0]!r} is unknown: must be one of {SCRIPTS}")
+        raise InputError(f"script = {unknown[0]!r} is unknown: must be one of {SCRIPTS}")
     directory = figures_dir()
     times = {}
     bar = tqdm(names, desc="reproduce", unit="script", disable=not progress)

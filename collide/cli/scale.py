@@ -10,18 +10,22 @@ def register(sub):
     p.add_argument("--material", required=True, help="material name (see `collide materials`)")
     p.add_argument("--alpha", type=float, required=True, help="length scale factor alpha > 0")
     p.add_argument("--time", type=float, default=None, help="an observation time t [s]")
-    p.add_argument("--top", type=int, default=5, help="how many analogues to print")
+    p.add_argument("--top", type=int, default=5, help="how many analogues to print (>= 1)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
 
 def run(args):
+    import math
+
     from .. import _validate as check
+    from ..errors import InputError
     from ..materials import material
     from ..scaling import find_analogue, scale, scale_factor
 
     mat = material(args.material)
     alpha = check.positive("alpha", args.alpha)
+    top = check.integer("top", args.top, 1)
     target = scale(mat, alpha)
     time_factor = scale_factor((0, 1, 0), alpha)
     analogues = find_analogue(mat, alpha)
@@ -35,11 +39,14 @@ def run(args):
         "analogues": [{"name": a.name, "elastic_constant": a.elastic_constant,
                        "relative_mismatch": a.relative_mismatch,
                        "required_A": a.required_A, "b_relative_change": a.b_relative_change}
-                      for a in analogues],
+                      for a in analogues[:top]],
     }
     if args.time is not None:
         out["time"] = check.nonnegative("time", args.time)
         out["scaled_time"] = time_factor * out["time"]
+        if not math.isfinite(out["scaled_time"]):
+            raise InputError(f"time = {args.time!r} is invalid with alpha = {alpha:g}: the "
+                             f"scaled time overflows (must be <= {1e308 / time_factor:.3g} s)")
     if args.json:
         print_json(out)
         return 0
@@ -52,7 +59,7 @@ def run(args):
     if args.time is not None:
         print(f"  a measurement at t = {out['time']:g} s is made at t' = {out['scaled_time']:.4g} s")
     print("best real analogues (mismatch in elastic constant; its effect on b at the required A):")
-    for a in analogues[: args.top]:
+    for a in analogues[:top]:
         print(f"  {a.name:<14} {a.elastic_constant:.3e} m^2/s^2  mismatch {a.relative_mismatch:+.1%}"
               f"  b {a.b_relative_change:+.2%}")
     return 0

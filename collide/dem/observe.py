@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import _validate as check
 from ..contact import sphere_inertia
+from ..errors import InputError
 
 __all__ = ["Frames", "Profiles", "SteadyState", "disc_area_below", "density_profile",
            "velocity_profile", "kinetic_energy", "granular_temperature", "time_averaged_profiles",
@@ -224,7 +225,7 @@ def time_averaged_profiles(frames: Frames, *, bin_width: float, height: float,
     """
     fr = frames.window(t_min, t_max)
     if fr.times.size == 0:
-        raise ValueError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: the window holds no "
+        raise InputError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: the window holds no "
                          f"frame (frames span {frames.times.min():g} .. {frames.times.max():g} s)"
                          if frames.times.size else "frames is empty")
     phi = mass = mom = two_ke = 0.0
@@ -253,7 +254,7 @@ def steady_state(times, values, window: float, tolerance: float = 2.0) -> Steady
     window = check.positive("window", window)
     k = t >= t[-1] - window
     if k.sum() < 3:
-        raise ValueError(f"window = {window!r} is invalid: holds {int(k.sum())} samples, "
+        raise InputError(f"window = {window!r} is invalid: holds {int(k.sum())} samples, "
                          "must hold >= 3")
     tt, yy = t[k], y[k]
     slope, icpt = np.polyfit(tt - tt.mean(), yy, 1)
@@ -334,7 +335,7 @@ def folder_profiles(folder, t_min: float | None = None, t_max: float | None = No
     """
     fr = load_frames(folder, t_min, t_max)
     if fr.times.size == 0:
-        raise ValueError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: no frame of "
+        raise InputError(f"t_min, t_max = {t_min!r}, {t_max!r} is invalid: no frame of "
                          f"{str(folder)!r} lies in the window")
     w = 0.2 * float(np.mean(fr.radii)) if bin_width is None else bin_width
     top = float(np.max(fr.positions[..., 1]) - fr.base_level + fr.radii.max())

@@ -43,12 +43,15 @@ from .. import _validate as check
 from .._dims import label, quantity
 from ..contact import sphere_mass
 from ..materials import Material, material as _material
+from ..errors import InputError
 
 __all__ = ["Scene", "chute_scene", "scene_to_dict", "scene_from_dict", "default_gamma_t",
            "GRAVITY"]
 
 #: Standard gravity [m/s^2].
 GRAVITY = 9.81
+#: Most spheres :func:`chute_scene` draws (mobile or base); beyond, a run does not fit memory.
+MAX_SPHERES = 10_000_000
 
 
 def _array(name, value, shape_tail, n=None):
@@ -57,13 +60,17 @@ def _array(name, value, shape_tail, n=None):
         arr = arr.reshape((0,) + shape_tail)
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
         want = "(n, 2)" if shape_tail else "(n,)"
-        raise ValueError(f"{name} has shape {arr.shape}: must be {want}")
+        raise InputError(f"{name} has shape {arr.shape}: must be {want}")
     if n is not None and arr.shape[0] != n:
-        raise ValueError(f"{name} has {arr.shape[0]} rows: must have one per particle ({n})")
+        raise InputError(f"{name} has {arr.shape[0]} rows: must have one per particle ({n})")
     if arr.size:
         check.finite(name, arr)
     arr.setflags(write=False)
     return arr
+
+
+_SCALARS = ("length", "mu", "gamma_t", "slope_deg", "gravity", "dt", "duration", "output_interval",
+            "checkpoint_interval", "impact_speed", "skin", "max_overlap")
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,7 +161,7 @@ class Scene:
         pos = _array("positions", self.positions, (2,))
         n = pos.shape[0]
         if n == 0:
-            raise ValueError("positions has 0 rows: a scene needs at least one mobile sphere")
+            raise InputError("positions has 0 rows: a scene needs at least one mobile sphere")
         s(self, "positions", pos)
         s(self, "radii", _array("radii", self.radii, (), n))
         check.positive("radii", self.radii)
@@ -167,10 +174,15 @@ class Scene:
                                      else self.velocities, (2,), n))
         s(self, "spins", _array("spins", np.zeros(n) if self.spins is None else self.spins, (), n))
         if not isinstance(self.material, Material):
-            raise ValueError(f"material = {self.material!r} is invalid: must be a Material")
+            raise InputError(f"material = {self.material!r} is invalid: must be a Material")
         if self.damping and self.material.A is None:
-            raise ValueError(f"material.A = None is invalid for damping=True: material "
+            raise InputError(f"material.A = None is invalid for damping=True: material "
                              f"{self.material.name!r} has no known A (pass damping=False or set A)")
+        for f in _SCALARS:
+            if getattr(self, f) is not None or f not in ("dt", "skin"):
+                s(self, f, check.number(f, getattr(self, f)))
+        m = sphere_mass(self.material.rho, np.concatenate([self.radii, self.base_radii]))
+        check.result("a sphere mass", m, ("radii", float(self.radii.min())), "finite and > 0")
         s(self, "length", check.positive("length", self.length))
         s(self, "mu", check.nonnegative("mu", self.mu))
         s(self, "gamma_t", check.nonnegative("gamma_t", self.gamma_t))
@@ -188,7 +200,7 @@ class Scene:
         s(self, "max_overlap", check.in_range("max_overlap", self.max_overlap, 0.0, 1.0))
         for f in ("friction", "rotation", "damping"):
             if not isinstance(getattr(self, f), (bool, np.bool_)):
-                raise ValueError(f"{f} = {getattr(self, f)!r} is invalid: must be True or False")
+                raise InputError(f"{f} = {getattr(self, f)!r} is invalid: must be True or False")
             s(self, f, bool(getattr(self, f)))
 
     # --- derived quantities ------------------------------------------------------
@@ -255,7 +267,7 @@ def scene_from_dict(data: dict) -> Scene:
     names = {f.name for f in dataclasses.fields(Scene)}
     unknown = set(data) - names
     if unknown:
-        raise ValueError(f"scene fields {sorted(unknown)} are unknown: must be among {sorted(names)}")
+        raise InputError(f"scene fields {sorted(unknown)} are unknown: must be among {sorted(names)}")
     return Scene(**data)
 
 
@@ -300,7 +312,7 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
     Parameters
     ----------
     n_particles : int
-        Number of mobile spheres, >= 1.
+        Number of mobile spheres, in [1, 1e7] (``MAX_SPHERES``).
     length : float
         Period of the plane [m].
     slope_deg : float
@@ -325,18 +337,31 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
     duration, output_interval, checkpoint_interval, dt, gravity, friction, rotation, damping
         As in :class:`Scene`.
     """
-    if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) \
-            or n_particles < 1:
-        raise ValueError(f"n_particles = {n_particles!r} is invalid: must be an integer >= 1")
-    length = check.positive("length", length)
-    d = check.positive("mean_diameter", mean_diameter)
-    poly = check.in_range("polydispersity", polydispersity, 0.0, 1.0, lo_open=False)
-    mat = _material(material) if isinstance(material, str) else material
+    n_particles = check.integer("n_particles", n_particles, 1, MAX_SPHERES)
+    length = check.positive("length", check.number("length", length))
+    d = check.positive("mean_diameter", check.number("mean_diameter", mean_diameter))
+    poly = check.in_range("polydispersity", check.number("polydispersity", polydispersity),
+                          0.0, 1.0, lo_open=False)
+    gravity = check.nonnegative("gravity", check.number("gravity", gravity))
+    seed = None if seed is None else check.integer("seed", seed, 0)
+    if length / d > MAX_SPHERES:
+        raise InputError(f"length = {length!r} is invalid with mean_diameter = {d!r}: the base "
+                         f"would hold more than {MAX_SPHERES} spheres (must be <= "
+                         f"{MAX_SPHERES * d:.3g} m)")
+    if isinstance(material, str):
+        mat = _material(material)
+    elif isinstance(material, Material):
+        mat = material
+    else:
+        raise InputError(f"material = {material!r} is invalid: must be a Material or a name "
+                         "in collide.MATERIALS")
+    check.result("the mean sphere mass", sphere_mass(mat.rho, d / 2), ("mean_diameter", d),
+                 "finite and > 0")
     rng = np.random.default_rng(seed)
     d_max = d * (1.0 + poly)
     skin = 0.1 * d if skin is None else check.nonnegative("skin", skin)
     if length <= 2 * (d_max + skin):
-        raise ValueError(f"length = {length!r} is invalid: must be > {2 * (d_max + skin):g} "
+        raise InputError(f"length = {length!r} is invalid: must be > {2 * (d_max + skin):g} "
                          "(twice the largest interaction range)")
 
     # rough base: touching spheres along y = 0, tiling the period

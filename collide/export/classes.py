@@ -39,6 +39,7 @@ import numpy as np
 
 from .. import _generated as gen
 from .. import _validate as check
+from ..errors import InputError
 
 __all__ = ["SizeClasses", "size_classes", "damping_table"]
 
@@ -121,7 +122,7 @@ def size_classes(masses, tolerance: float = 0.01, n_classes: int | None = None) 
     sm = m[order]
     if n_classes is not None:
         if not isinstance(n_classes, (int, np.integer)) or n_classes < 1:
-            raise ValueError(f"n_classes = {n_classes!r} is invalid: must be an integer >= 1")
+            raise InputError(f"n_classes = {n_classes!r} is invalid: must be an integer >= 1")
         spread = sm[-1] / sm[0]
         # at this tolerance one class holds everything; bisect down to the smallest that fits
         lo_eps, hi_eps = 0.0, (spread - 1.0) / (spread + 1.0) * (1.0 + 1e-9) + 1e-12

@@ -27,6 +27,7 @@ from .. import _validate as check
 from ..materials import pair as _pair
 from .deck import HEADER, fmt, write_data
 from .run import log_prints, run_lammps
+from ..errors import InputError
 
 __all__ = ["two_sphere_deck", "read_two_sphere", "two_sphere_restitution"]
 
@@ -67,7 +68,7 @@ def two_sphere_deck(folder, impact_speeds, material, radius_1, material_2=None, 
     r2 = r1 if radius_2 is None else check.positive("radius_2", radius_2)
     pr = _pair(material, r1, mat2, r2)
     if pr.A is None:
-        raise ValueError(f"material.A = None is invalid: material {material.name!r} has no "
+        raise InputError(f"material.A = None is invalid: material {material.name!r} has no "
                          "known A")
     m1, m2 = gen.sphere_mass(material.rho, r1), gen.sphere_mass(mat2.rho, r2)
     m_eff = m1 if frozen else gen.effective_mass(m1, m2)
@@ -155,7 +156,7 @@ def read_two_sphere(folder) -> dict:
     rows = log_prints((folder / "log.lammps").read_text(), "COLLIDE_PAIR")
     g = np.asarray(meta["impact_speeds"])
     if len(rows) != g.size:
-        raise ValueError(f"folder = {str(folder)!r} is invalid: its log holds {len(rows)} "
+        raise InputError(f"folder = {str(folder)!r} is invalid: its log holds {len(rows)} "
                          f"results for {g.size} pairs (did the run finish?)")
     arr = np.array([[float(x) for x in r[1:4]] for r in rows])
     e = (arr[:, 1] - arr[:, 0]) / g

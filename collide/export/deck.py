@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["HEADER", "pair_coeff_lines", "write_data", "tangential_factor", "fmt"]
 
 #: the deck's preamble: SI units, finite spheres, ghost velocities for the granular pair
@@ -121,7 +123,7 @@ def tangential_factor(gamma_t: float, A: float, reduced_modulus: float, r_eff: f
         return 0.0
     denom = A * reduced_modulus * math.sqrt(r_eff * overlap)
     if not denom > 0:
-        raise ValueError(f"A = {A!r} is invalid with gamma_t = {gamma_t!r} > 0: LAMMPS "
+        raise InputError(f"A = {A!r} is invalid with gamma_t = {gamma_t!r} > 0: LAMMPS "
                          "linear_nohistory scales the tangential damping by the normal "
                          "viscoelastic damping, so it needs A > 0")
     return gamma_t / denom

@@ -11,8 +11,12 @@ frames hold the same atoms; the arrays are those our DEM records
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
+
+from .. import _validate as check
+from ..errors import InputError
 
 import numpy as np
 
@@ -107,47 +111,75 @@ def read_lammps_dump(path, dt: float | None = None) -> LammpsDump:
     if path.is_dir():
         path = path / "traj.lammpstrj"
     if not path.is_file():
-        raise ValueError(f"path = {str(path)!r} is invalid: no such dump file")
+        raise InputError(f"path = {str(path)!r} is invalid: no such dump file")
     folder = path.parent
-    meta = json.loads((folder / "export.json").read_text()) if (folder / "export.json").is_file() \
-        else {}
+    meta = {}
+    if (folder / "export.json").is_file():
+        try:
+            meta = json.loads((folder / "export.json").read_text())
+        except ValueError as exc:
+            raise InputError(f"{folder / 'export.json'} is invalid JSON ({exc}): rewrite it "
+                             "with `collide export lammps`") from None
+    if dt is not None:
+        dt = check.positive("dt", check.number("dt", dt))
     dt = meta.get("dt") if dt is None else dt
 
     times, steps, boxes, cols, ids, names = [], [], [], [], None, None
-    for fr in _frames(path.read_text()):
-        step = int(fr["TIMESTEP"][1].split()[0])
-        if "TIME" in fr:
-            t = float(fr["TIME"][1].split()[0])
-        elif dt is not None:
-            t = step * dt
-        else:
-            raise ValueError(f"dt = None is invalid for {path}: the dump has no TIME item")
-        head, body = fr["ATOMS"]
-        fr_names = head.split()[1:]
-        data = np.loadtxt(body.splitlines(), ndmin=2) if body.strip() \
-            else np.zeros((0, len(fr_names)))
-        order = np.argsort(data[:, fr_names.index("id")], kind="stable")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} cannot be read as a text dump ({exc})") from None
+    for k, fr in enumerate(_frames(text)):
+        try:
+            step = int(fr["TIMESTEP"][1].split()[0])
+            if "TIME" in fr:
+                t = float(fr["TIME"][1].split()[0])
+            elif dt is not None:
+                t = step * dt
+            else:
+                raise InputError(f"dt = None is invalid for {path}: the dump has no TIME item")
+            head, body = fr["ATOMS"]
+            fr_names = head.split()[1:]
+            data = np.loadtxt(body.splitlines(), ndmin=2) if body.strip() \
+                else np.zeros((0, len(fr_names)))
+            bb = np.loadtxt(fr["BOX"][1].splitlines()[:3], ndmin=2)[:, :2]
+            order = np.argsort(data[:, fr_names.index("id")], kind="stable")
+        except (KeyError, IndexError, ValueError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"{path} is not a readable LAMMPS dump: frame {k} is malformed "
+                             f"({type(exc).__name__}: {exc})") from None
         data = data[order]
         fr_ids = data[:, fr_names.index("id")].astype(np.int64)
         if ids is None:
             ids, names = fr_ids, fr_names
         elif fr_names != names or not np.array_equal(fr_ids, ids):
-            raise ValueError(f"path = {str(path)!r} is invalid: frame at step {step} holds "
+            raise InputError(f"path = {str(path)!r} is invalid: frame at step {step} holds "
                              "other atoms or columns than the first (lost atoms?)")
-        bb = np.loadtxt(fr["BOX"][1].splitlines()[:3], ndmin=2)[:, :2]
+        if not (np.isfinite(data).all() and np.isfinite(bb).all() and math.isfinite(t)):
+            raise InputError(f"path = {str(path)!r} is invalid: frame at step {step} holds "
+                             "non-finite values (the LAMMPS run went unstable)")
+        if steps and step <= steps[-1]:
+            raise InputError(f"path = {str(path)!r} is invalid: frame at step {step} follows "
+                             f"step {steps[-1]} (a duplicated or out-of-order frame; was the "
+                             "dump appended to by a second run?)")
         times.append(t)
         steps.append(step)
         boxes.append(bb)
         cols.append(data)
     if ids is None:
-        raise ValueError(f"path = {str(path)!r} is invalid: it holds no frame")
+        raise InputError(f"path = {str(path)!r} is invalid: it holds no frame")
     stack = np.stack(cols)  # (T, n, c)
     columns = {name: stack[:, :, k] for k, name in enumerate(names)}
     scene = None
     if (folder / "scene.json").is_file():
         from ..dem.scene import scene_from_dict
 
-        data = json.loads((folder / "scene.json").read_text())
-        scene = scene_from_dict(data["scene"] if "scene" in data else data)
+        try:
+            data = json.loads((folder / "scene.json").read_text())
+            scene = scene_from_dict(data["scene"] if "scene" in data else data)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"{folder / 'scene.json'} is unusable ({type(exc).__name__}: "
+                             f"{exc}): rewrite it with `collide export lammps`") from None
     return LammpsDump(times=np.asarray(times), steps=np.asarray(steps), ids=ids,
                       columns=columns, box=np.stack(boxes), scene=scene)

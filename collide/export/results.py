@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .dump import LammpsDump, read_lammps_dump
+from ..errors import InputError
 
 __all__ = ["lammps_frames", "write_results", "density_profile_of", "profile_noise"]
 
@@ -25,11 +26,11 @@ def lammps_frames(dump) -> "object":
 
     d = dump if isinstance(dump, LammpsDump) else read_lammps_dump(dump)
     if d.scene is None:
-        raise ValueError("dump is invalid: no scene.json beside it (export with "
+        raise InputError("dump is invalid: no scene.json beside it (export with "
                          "collide.export.lammps to read frames)")
     n = d.scene.n
     if d.ids.size != n or not np.array_equal(d.ids, np.arange(1, n + 1)):
-        raise ValueError(f"dump is invalid: it holds atoms {d.ids[:3]}..., must hold the "
+        raise InputError(f"dump is invalid: it holds atoms {d.ids[:3]}..., must hold the "
                          f"scene's {n} free spheres (ids 1..{n})")
     L = d.scene.length
     pos = d.positions.copy()
@@ -46,11 +47,12 @@ def write_results(folder) -> Path:
     ``mean_height``.
     """
     from ..dem import observe
+    from ..dem.folder import save_npz
 
     folder = Path(folder)
     fr = lammps_frames(folder)
     (folder / "frames").mkdir(exist_ok=True)
-    np.savez(folder / "frames" / "frames_00000.npz", times=fr.times, positions=fr.positions,
+    save_npz(folder / "frames" / "frames_00000.npz", times=fr.times, positions=fr.positions,
              velocities=fr.velocities, spins=fr.spins)
     m, bw = fr.masses, 0.2 * float(np.mean(fr.radii))
     zero = np.zeros_like(fr.velocities[0])
@@ -62,7 +64,7 @@ def write_results(folder) -> Path:
     arr = np.array(rows, dtype=np.float64).reshape(-1, 6)
     names = ("t", "kinetic_translational", "kinetic_rotational", "temperature", "mean_vx",
              "mean_height")
-    np.savez(folder / "series.npz", **{k: arr[:, i] for i, k in enumerate(names)})
+    save_npz(folder / "series.npz", **{k: arr[:, i] for i, k in enumerate(names)})
     return folder
 
 
@@ -101,7 +103,7 @@ def profile_noise(frames, *, t_min, t_max=None, windows: int = 4, bin_width, hei
     fr = frames.window(t_min, t_max)
     k = fr.times.size
     if windows < 2 or k < windows:
-        raise ValueError(f"windows = {windows!r} is invalid: must be >= 2 and <= the {k} "
+        raise InputError(f"windows = {windows!r} is invalid: must be >= 2 and <= the {k} "
                          "frames in the window")
     parts = np.array_split(np.arange(k), windows)
     profs = []

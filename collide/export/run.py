@@ -14,6 +14,9 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import _validate as _check
+from ..errors import ExternalToolError, InputError
+
 __all__ = ["LammpsRun", "find_lmp", "lammps_command", "run_lammps", "loop_time", "log_prints",
            "LAMMPS_PACKAGE"]
 
@@ -53,20 +56,25 @@ def lammps_command(deck: str = "in.lammps", np: int = 1, lmp: str | None = None)
 
     Raises
     ------
-    ValueError
-        If ``np`` < 1, or ``lmp`` (or ``mpirun`` for np > 1) is not installed.
+    InputError
+        If ``np`` is not an integer in [1, 4096].
+    ExternalToolError
+        If ``lmp`` (or ``mpirun`` for np > 1) is not installed.
     """
-    if not isinstance(np, int) or np < 1:
-        raise ValueError(f"np = {np!r} is invalid: must be an integer >= 1")
+    np = _check.integer("np", np, 1, 4096)
+    if lmp is not None and (not isinstance(lmp, str) or not lmp.strip()):
+        raise InputError(f"lmp = {lmp!r} is invalid: must be the name or path of the LAMMPS "
+                         "executable")
     exe = find_lmp(lmp)
     if exe is None:
-        raise ValueError(f"lmp = {lmp or 'lmp'!r} is invalid: LAMMPS is not installed "
-                         f"(install {LAMMPS_PACKAGE})")
+        name = lmp or os.environ.get("COLLIDE_LMP") or "lmp"
+        raise ExternalToolError(f"LAMMPS ({name!r}, from --lmp, $COLLIDE_LMP or the default "
+                                f"lmp) is not installed: install {LAMMPS_PACKAGE}")
     cmd = [exe, "-in", deck, "-log", "log.lammps", "-screen", "none", "-nocite"]
     if np > 1:
         mpirun = shutil.which("mpirun")
         if mpirun is None:
-            raise ValueError(f"np = {np} is invalid: mpirun is not installed (use np = 1 or "
+            raise ExternalToolError(f"np = {np} needs mpirun, which is not installed (use np = 1 or "
                              "install openmpi-bin)")
         extra = ["--allow-run-as-root"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []
         cmd = [mpirun, *extra, "-np", str(np), *cmd]
@@ -88,9 +96,10 @@ def run_lammps(folder, deck: str = "in.lammps", np: int = 1, lmp: str | None = N
     lmp : str, optional
         LAMMPS executable; default ``$COLLIDE_LMP`` or ``lmp``.
     timeout : float, optional
-        Seconds before the run is killed (``subprocess.TimeoutExpired``).
+        Seconds before the run is killed (then :class:`~collide.errors.ExternalToolError`).
     check : bool
-        Raise ``RuntimeError`` with the log's last ERROR line if LAMMPS fails.
+        Raise :class:`~collide.errors.ExternalToolError` with the log's last ERROR line
+        if LAMMPS fails.
 
     Returns
     -------
@@ -98,15 +107,25 @@ def run_lammps(folder, deck: str = "in.lammps", np: int = 1, lmp: str | None = N
     """
     folder = Path(folder)
     if not (folder / deck).is_file():
-        raise ValueError(f"deck = {str(folder / deck)!r} is invalid: no such file")
+        raise InputError(f"deck = {str(folder / deck)!r} is invalid: no such file")
+    if timeout is not None:
+        timeout = _check.positive("timeout", timeout)
     cmd = lammps_command(deck, np=np, lmp=lmp)
-    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, timeout=timeout)
+    try:
+        proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise ExternalToolError(f"LAMMPS did not finish in {timeout:g} s in {folder} (killed; "
+                                f"see {folder / 'log.lammps'})") from None
+    except OSError as exc:
+        raise ExternalToolError(f"LAMMPS ({cmd[0]}) could not be started in {folder}: "
+                                f"{exc.strerror or exc}") from None
     log_path = folder / "log.lammps"
-    log = log_path.read_text() if log_path.exists() else ""
+    log = log_path.read_text(errors="replace") if log_path.exists() else ""
     if check and (proc.returncode != 0 or "\nERROR" in log or log.startswith("ERROR")):
         errors = [ln for ln in (log + proc.stdout + proc.stderr).splitlines() if "ERROR" in ln]
-        raise RuntimeError(f"LAMMPS failed in {folder} (exit {proc.returncode}): "
-                           + (errors[-1] if errors else proc.stderr.strip()[-500:]))
+        raise ExternalToolError(f"LAMMPS failed in {folder} (exit {proc.returncode}): "
+                                + (errors[-1] if errors else proc.stderr.strip()[-500:])
+                                + f"; see {log_path}")
     return LammpsRun(folder=folder, command=tuple(cmd), returncode=proc.returncode, log=log)
 
 
@@ -114,7 +133,7 @@ def loop_time(log: str) -> float:
     """Sum of the ``Loop time of T ...`` values [s] in a LAMMPS log text."""
     times = [float(m.group(1)) for m in _LOOP.finditer(log)]
     if not times:
-        raise ValueError("log is invalid: it holds no 'Loop time of' line (did the run start?)")
+        raise InputError("log is invalid: it holds no 'Loop time of' line (did the run start?)")
     return float(sum(times))
 
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +42,7 @@ from .. import _generated as gen
 from .. import _validate as check
 from .classes import SizeClasses, damping_table, size_classes
 from .deck import HEADER, fmt, pair_coeff_lines, tangential_factor, write_data
+from ..errors import InputError
 
 __all__ = ["lammps", "LammpsExport", "DECK", "DATA", "DUMP", "timestep_for"]
 
@@ -71,6 +73,10 @@ class LammpsExport:
     @property
     def n_classes(self) -> int:
         return self.classes.n_classes
+
+
+#: LAMMPS reads run lengths and dump/thermo intervals as 32-bit ints
+_MAX_INT = 2**31 - 1
 
 
 def timestep_for(scene, dt: float | None = None) -> float:
@@ -146,21 +152,46 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     """
     from ..dem.scene import scene_to_dict
 
+    from ..dem.scene import Scene
+
+    if not isinstance(scene, Scene):
+        raise InputError(f"scene = {type(scene).__name__} is invalid: must be a "
+                         "collide.dem.Scene (e.g. chute_scene())")
+    if isinstance(folder, bool) or not isinstance(folder, (str, os.PathLike)):
+        raise InputError(f"folder = {folder!r} is invalid: must be a path")
     folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"folder = {str(folder)!r} is invalid: it is a file, must be a folder")
     mat = scene.material
-    duration = scene.duration if duration is None else check.nonnegative("duration", duration)
+    duration = scene.duration if duration is None else check.nonnegative(
+        "duration", check.number("duration", duration))
+    tolerance = check.in_range("tolerance", check.number("tolerance", tolerance), 0.0, 1.0)
     dt_max = timestep_for(scene, dt)
-    output_every = max(1, math.ceil(scene.output_interval / dt_max * (1 - 1e-12)))
+    ratio = scene.output_interval / dt_max
+    if ratio > _MAX_INT:
+        raise InputError(f"output_interval = {scene.output_interval!r} is invalid: it holds more "
+                         f"than {_MAX_INT} steps of {dt_max:.3g} s (LAMMPS's dump interval is a "
+                         f"32-bit int; must be <= {_MAX_INT * dt_max:.3g} s)")
+    output_every = max(1, math.ceil(ratio * (1 - 1e-12)))
     step = scene.output_interval / output_every
     # as collide.dem.run: the run ends on an output, the duration rounded up to one
-    n_steps = int(math.ceil(duration / scene.output_interval - 1e-9)) * output_every
+    outputs = math.ceil(duration / scene.output_interval - 1e-9)
+    if duration > 0 and scene.output_interval > duration * (1 + 1e-9):
+        raise InputError(f"output_interval = {scene.output_interval!r} is invalid: must be <= "
+                         f"the duration {duration!r} s (else the deck runs to the first dump, "
+                         "past the duration)")
+    n_steps = int(outputs) * output_every
+    if n_steps > _MAX_INT:
+        raise InputError(f"duration = {duration!r} is invalid: it needs {n_steps:.3g} steps "
+                         f"of {step:.3g} s; LAMMPS's run takes at most 2**31 - 1 (must be <= "
+                         f"{_MAX_INT // output_every * output_every * step:.3g} s)")
 
     A = mat.A if scene.damping else 0.0
     classes = size_classes(scene.masses, tolerance=tolerance, n_classes=n_classes)
     K = classes.n_classes
     eta = damping_table(classes.masses, A or 0.0, mat.reduced_modulus, base=True)
     if scene.friction and scene.gamma_t > 0 and not A:
-        raise ValueError(f"damping = {scene.damping!r} is invalid with friction and gamma_t = "
+        raise InputError(f"damping = {scene.damping!r} is invalid with friction and gamma_t = "
                          f"{scene.gamma_t!r} > 0: LAMMPS scales the tangential damping by "
                          "the normal viscoelastic damping, which needs A > 0")
     x_gamma, delta_ref = _tangential(scene, mat)
@@ -182,7 +213,11 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     box = ((0.0, L), (float((pos[:, 1] - rad).min() - r_max),
                       float((pos[:, 1] + rad).max() + r_max)), (-r_max, r_max))
 
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"folder = {str(folder)!r} is invalid: cannot create it "
+                         f"({exc.strerror or exc})") from None
     write_data(folder / DATA, ids=np.arange(1, n + nb + 1), types=types, radii=rad, rho=mat.rho,
                positions=pos, velocities=vel, spins=spin, box=box, n_types=K + 1,
                title=f"{scene.name}: {n} free + {nb} base spheres, {K} size classes")
