@@ -62,7 +62,7 @@ def run(args):
     scene = (naive_scale if args.naive else scale)(base, alpha) if scaled else base
     # dt = None: suggest_timestep on the scaled scene (safe for naive scaling too)
     scene = scene.replace(dt=None, name=f"chute alpha={alpha:g}{' naive' if args.naive else ''}")
-    out = args.out or f"runs/chute_a{alpha:g}{'_naive' if args.naive else ''}_n{args.particles}"
+    out = args.out if args.out is not None else f"runs/chute_a{alpha:g}{'_naive' if args.naive else ''}_n{args.particles}"
     result = run_scene(scene, out=out, dt=dt, force=args.force, progress=not args.no_progress)
     info = summary(result)
     info.update(alpha=alpha, naive=bool(args.naive), time_factor=math.sqrt(alpha),

@@ -102,7 +102,12 @@ def run(args):
         else:
             print("\n".join(SCRIPTS))
         return 0
-    names = None if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
+    names = None
+    if args.only is not None:
+        names = [n.strip() for n in args.only.split(",") if n.strip()]
+        if not names:
+            raise InputError(f"only = {args.only!r} is invalid: must name at least one script "
+                             f"of {', '.join(SCRIPTS)}")
     t0 = time.perf_counter()
     times = reproduce(names, out_dir=args.out, quick=args.quick, full=args.full,
                       progress=not args.json)

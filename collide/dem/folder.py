@@ -214,10 +214,12 @@ class ResultsFolder:
     """
 
     def __init__(self, path):
-        if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
+        if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) \
+                or not str(os.fspath(path)).strip():
             from ..errors import InputError
 
-            raise InputError(f"out = {path!r} is invalid: must be a path (str or os.PathLike)")
+            raise InputError(f"out = {path!r} is invalid: must be a non-empty path (str or "
+                             "os.PathLike)")
         self.path = Path(path)
         self._fd = None
         self.chunk = 0  #: index of the next frames file

@@ -118,6 +118,11 @@ def load_checkpoint(folder) -> tuple[State, dict]:
 
 
 def _sample(scene, state, masses, bin_width, max_compression):
+    with np.errstate(all="ignore"):  # a non-finite value is reported by _check_finite
+        return _sample_values(scene, state, masses, bin_width, max_compression)
+
+
+def _sample_values(scene, state, masses, bin_width, max_compression):
     pos = state.positions.copy()
     pos[:, 0] -= scene.length * np.floor(pos[:, 0] / scene.length)
     frame = (state.time, pos, state.velocities, state.spins)
@@ -134,12 +139,16 @@ def _sample(scene, state, masses, bin_width, max_compression):
 def _grid(scene, duration, dt):
     """Steps per output, outputs per checkpoint and total steps: the run ends on the first
     output at or after ``duration`` (never short of it)."""
+    if not scene.output_interval / dt < 2**53:
+        raise InputError(f"dt = {dt!r} is invalid with output_interval = "
+                         f"{scene.output_interval!r}: an output would take more than 2**53 steps")
     spo = max(1, int(round(scene.output_interval / dt)))
     period = spo * dt
-    opc = max(1, int(round(scene.checkpoint_interval / period)))
+    opc = max(1, int(round(min(scene.checkpoint_interval / period, 2.0**62))))
     if not math.isfinite(duration / period) or duration / period > 2**53 / spo:
-        raise InputError(f"duration = {duration!r} is invalid: it needs more than 2**53 steps "
-                         f"of dt = {dt:.4g} s (must be <= {2**53 * dt / 10:.4g} s)")
+        raise InputError(f"duration = {duration!r} is invalid with output_interval = "
+                         f"{scene.output_interval!r} and dt = {dt:.4g} s: it needs more than "
+                         f"2**53 steps (must be <= {2**53 * dt / 10:.4g} s)")
     # the first output at or after duration (to rounding: 1e-12 of it)
     outputs = int(math.ceil(duration / period))
     while outputs > 0 and (outputs - 1) * spo * dt >= duration * (1 - 1e-12):
@@ -149,13 +158,13 @@ def _grid(scene, duration, dt):
     return spo, opc, outputs * spo
 
 
-def _check_finite(scene, state, row, good):
+def _check_finite(state, row, good, dt):
     """A non-finite observable stops the run (the state is not trusted past it)."""
     for name, value in zip(_SERIES, row):
         if not math.isfinite(value):
             raise SimulationError(
                 f"non-finite {name} = {value} at t = {state.time:.6g} s (step {state.step}): "
-                "the state left the valid range, the time step is probably too large",
+                f"the state left the valid range; dt = {dt:.3g} s is probably too large",
                 state=good, failure={"check": "non-finite observable", "observable": name,
                                      "time": state.time, "step": state.step})
 
@@ -230,6 +239,7 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     dt = resolve_timestep(scene, dt, force=force)
     if auto:  # the largest step <= the suggestion that divides the output interval
         dt = scene.output_interval / math.ceil(scene.output_interval / dt * (1 - 1e-12))
+    _grid(scene, duration, dt)  # refuse a run that cannot end before touching the folder
     folder = None if out is None else ResultsFolder(out)
     if folder is None:
         return _run(scene, duration, dt, None, resume, progress, steady_window)
@@ -264,7 +274,7 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window):
     frames_mem, pending = [], []
     if state.step == 0 and not series:
         frame, row = _sample(scene, state, masses, bin_width, 0.0)
-        _check_finite(scene, state, row, state)
+        _check_finite(state, row, state, dt)
         pending.append(frame)
         series.append(row)
     meta = {"dt": dt, "fingerprint": fingerprint, "version": version,
@@ -293,7 +303,7 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window):
             cap = stats.get("capacity")
             if new.step % spo == 0:
                 frame, row = _sample(scene, new, masses, bin_width, stats["max_compression"])
-                _check_finite(scene, new, row, state)
+                _check_finite(new, row, state, dt)
                 pending.append(frame)
                 series.append(row)
             state = new

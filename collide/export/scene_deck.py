@@ -157,8 +157,9 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
     if not isinstance(scene, Scene):
         raise InputError(f"scene = {type(scene).__name__} is invalid: must be a "
                          "collide.dem.Scene (e.g. chute_scene())")
-    if isinstance(folder, bool) or not isinstance(folder, (str, os.PathLike)):
-        raise InputError(f"folder = {folder!r} is invalid: must be a path")
+    if isinstance(folder, bool) or not isinstance(folder, (str, os.PathLike)) \
+            or not str(os.fspath(folder)).strip():
+        raise InputError(f"folder = {folder!r} is invalid: must be a non-empty path")
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"folder = {str(folder)!r} is invalid: it is a file, must be a folder")
@@ -174,12 +175,16 @@ def lammps(scene, folder, *, tolerance: float = 0.01, n_classes: int | None = No
                          f"32-bit int; must be <= {_MAX_INT * dt_max:.3g} s)")
     output_every = max(1, math.ceil(ratio * (1 - 1e-12)))
     step = scene.output_interval / output_every
-    # as collide.dem.run: the run ends on an output, the duration rounded up to one
-    outputs = math.ceil(duration / scene.output_interval - 1e-9)
     if duration > 0 and scene.output_interval > duration * (1 + 1e-9):
         raise InputError(f"output_interval = {scene.output_interval!r} is invalid: must be <= "
                          f"the duration {duration!r} s (else the deck runs to the first dump, "
                          "past the duration)")
+    if duration / step > _MAX_INT:
+        raise InputError(f"duration = {duration!r} is invalid with output_interval = "
+                         f"{scene.output_interval!r}: it needs {duration / step:.3g} steps of "
+                         f"{step:.3g} s; LAMMPS's run takes at most 2**31 - 1")
+    # as collide.dem.run: the run ends on an output, the duration rounded up to one
+    outputs = math.ceil(duration / scene.output_interval - 1e-9)
     n_steps = int(outputs) * output_every
     if n_steps > _MAX_INT:
         raise InputError(f"duration = {duration!r} is invalid: it needs {n_steps:.3g} steps "
