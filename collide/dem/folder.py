@@ -312,7 +312,16 @@ class ResultsFolder:
         return path
 
     def start(self, scene_record: dict, version: dict) -> None:
-        """A fresh run: scene.json and version.json (the parameters that make the run)."""
+        """A fresh run: scene.json and version.json (the parameters that make the run).
+
+        Refuses a folder that holds results (frames, series) but no checkpoint: they
+        would be overwritten.
+        """
+        if self.frames_files() or (self.path / "series.npz").exists():
+            raise ResultsFolderError(
+                f"{self.path / CHECKPOINT} is missing (and {PREVIOUS} too) but {self.path} "
+                "holds results (frames/, series.npz): no usable checkpoint; move the folder "
+                "away (or delete it) to start the run afresh")
         self.write_json("scene.json", scene_record)
         self.write_json("version.json", version)
 
