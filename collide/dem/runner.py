@@ -232,9 +232,13 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     for name, flag in (("force", force), ("progress", progress), ("resume", resume)):
         if not isinstance(flag, (bool, np.bool_)):
             raise InputError(f"{name} = {flag!r} is invalid: must be True or False")
-    duration = scene.duration if duration is None else check.nonnegative("duration", duration)
+    duration = scene.duration if duration is None else check.nonnegative(
+        "duration", check.number("duration", duration))
     if steady_window is not None:
-        steady_window = check.positive("steady_window", steady_window)
+        steady_window = check.positive("steady_window", check.number("steady_window",
+                                                                     steady_window))
+    if dt is not None:
+        dt = check.positive("dt", check.number("dt", dt))
     auto = dt is None and scene.dt is None
     dt = resolve_timestep(scene, dt, force=force)
     if auto:  # the largest step <= the suggestion that divides the output interval

@@ -142,6 +142,8 @@ def read_lammps_dump(path, dt: float | None = None) -> LammpsDump:
             fr_names = head.split()[1:]
             data = np.loadtxt(body.splitlines(), ndmin=2) if body.strip() \
                 else np.zeros((0, len(fr_names)))
+            if data.shape[1] != len(fr_names):
+                raise ValueError(f"{data.shape[1]} columns, the header names {len(fr_names)}")
             bb = np.loadtxt(fr["BOX"][1].splitlines()[:3], ndmin=2)[:, :2]
             order = np.argsort(data[:, fr_names.index("id")], kind="stable")
         except (KeyError, IndexError, ValueError) as exc:
