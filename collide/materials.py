@@ -13,6 +13,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import _generated as gen
 from . import _validate as check
 from ._dims import label, quantity
@@ -92,15 +94,23 @@ def pair(material_1, radius_1, material_2=None, radius_2=None, *, A=None) -> Pai
     dissipative constant; otherwise both materials must agree on it.
     """
     material_2 = material_1 if material_2 is None else material_2
-    r1 = check.positive("radius_1", radius_1)
-    r2 = r1 if radius_2 is None else check.positive("radius_2", radius_2, allow_inf=True)
-    m1 = gen.sphere_mass(material_1.rho, r1)
-    if r2 == math.inf:
-        r_eff, m_eff = r1, m1
-    else:
-        r_eff = gen.effective_radius(r1, r2)
-        m_eff = gen.effective_mass(m1, gen.sphere_mass(material_2.rho, r2))
-    kappa = gen.hertz_kappa(material_1.Y, material_1.nu, material_2.Y, material_2.nu, r_eff)
+    for name, m in (("material_1", material_1), ("material_2", material_2)):
+        if not isinstance(m, Material):
+            raise InputError(f"{name} = {m!r} is invalid: must be a Material "
+                             "(e.g. collide.material('glass'))")
+    r1 = check.positive("radius_1", check.number("radius_1", radius_1))
+    r2 = r1 if radius_2 is None else check.positive(
+        "radius_2", check.number("radius_2", radius_2), allow_inf=True)
+    try:
+        m1 = gen.sphere_mass(material_1.rho, r1)
+        if r2 == math.inf:
+            r_eff, m_eff = r1, m1
+        else:
+            r_eff = gen.effective_radius(r1, r2)
+            m_eff = gen.effective_mass(m1, gen.sphere_mass(material_2.rho, r2))
+        kappa = gen.hertz_kappa(material_1.Y, material_1.nu, material_2.Y, material_2.nu, r_eff)
+    except ArithmeticError:  # a mass or kappa beyond float64
+        m_eff = kappa = math.nan
     if A is None:
         if material_1.A != material_2.A:
             raise InputError(
@@ -109,6 +119,13 @@ def pair(material_1, radius_1, material_2=None, radius_2=None, *, A=None) -> Pai
         A = material_1.A
     else:
         A = check.nonnegative("A", A)
+    with np.errstate(all="ignore"):
+        m1 = gen.sphere_mass(material_1.rho, np.float64(r1))
+    cause = ("radius_1", radius_1) if radius_2 is None or not 0 < m1 < math.inf \
+        else ("radius_2", radius_2)
+    for name, value in (("the effective mass", m_eff), ("kappa", kappa)):
+        check.result(name, value, cause, "finite and > 0: the radius is outside what float64 "
+                     "holds for this material")
     return Pair(kappa=kappa, r_eff=r_eff, m_eff=m_eff, A=A)
 
 
