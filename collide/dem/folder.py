@@ -314,14 +314,27 @@ class ResultsFolder:
     def start(self, scene_record: dict, version: dict) -> None:
         """A fresh run: scene.json and version.json (the parameters that make the run).
 
-        Refuses a folder that holds results (frames, series) but no checkpoint: they
-        would be overwritten.
+        A folder with results (frames, series) but no checkpoint was killed before its
+        first checkpoint (or lost both): if its ``scene.json`` is of the same scene the run
+        starts again from t = 0, saying so (the results are recomputed, bit for bit);
+        otherwise it is refused, not overwritten.
         """
         if self.frames_files() or (self.path / "series.npz").exists():
-            raise ResultsFolderError(
-                f"{self.path / CHECKPOINT} is missing (and {PREVIOUS} too) but {self.path} "
-                "holds results (frames/, series.npz): no usable checkpoint; move the folder "
-                "away (or delete it) to start the run afresh")
+            try:
+                same = _read_json(self.path / "scene.json").get("fingerprint") \
+                    == scene_record["fingerprint"]
+            except _Corrupt:
+                same = False
+            if not same:
+                raise ResultsFolderError(
+                    f"{self.path / CHECKPOINT} is missing (and {PREVIOUS} too) but {self.path} "
+                    "holds results (frames/, series.npz) of another or unknown scene: move the "
+                    "folder away (or delete it) to start the run afresh")
+            say(f"{self.path} holds results but no checkpoint: the run starts again from "
+                "t = 0 (its frames and series are recomputed)")
+            for _, p in self.frames_files():
+                p.unlink()
+            (self.path / "series.npz").unlink(missing_ok=True)
         self.write_json("scene.json", scene_record)
         self.write_json("version.json", version)
 

@@ -107,10 +107,13 @@ RESUMES = (
     + [("frames/frames_00002.npz", f, "frames_00002.npz") for f in FAULTS]
     + [("scene.json", f, "scene.json") for f in [*FAULTS, "empty_json"]]
     + [("version.json", "delete", None), ("summary.json", "delete", None)]
+    + [(("checkpoint.npz", "checkpoint.prev.npz"), "delete", "t = 0")]  # starts again
 )
 # (files, fault, the file the refusal names)
 REFUSED = (
-    [(("checkpoint.npz", "checkpoint.prev.npz"), f, "checkpoint.npz") for f in FAULTS]
+    [(("checkpoint.npz", "checkpoint.prev.npz"), f, "checkpoint.npz")
+     for f in ("truncate", "empty", "bitflip", "garbage")]
+    + [(("checkpoint.npz", "checkpoint.prev.npz", "scene.json"), "delete", "checkpoint.npz")]
     + [(("frames/frames_00000.npz",), f, "frames_00000.npz") for f in FAULTS]
     + [(("frames/frames_00001.npz",), f, "frames_00001.npz") for f in ("truncate", "delete")]
 )
@@ -118,10 +121,13 @@ REFUSED = (
 _ALL = {**FAULTS, "inject_nan": inject_nan, "empty_json": empty_json}
 
 
-@pytest.mark.parametrize("name, fault, note", RESUMES, ids=[f"{a}-{b}" for a, b, _ in RESUMES])
+@pytest.mark.parametrize("name, fault, note", RESUMES,
+                         ids=[f"{'+'.join(a) if isinstance(a, tuple) else a}-{b}"
+                              for a, b, _ in RESUMES])
 def test_damaged_file_falls_back_and_resumes_identically(name, fault, note, folder, whole,
                                                          capsys):
-    _ALL[fault](folder / name)
+    for n in (name,) if isinstance(name, str) else name:
+        _ALL[fault](folder / n)
     capsys.readouterr()
     assert_resumes_identically(folder, whole)
     err = capsys.readouterr().err
@@ -284,7 +290,7 @@ def test_sigkill_mid_write_resumes_identically(target, nth, half, tmp_path, whol
     assert_resumes_identically(out, whole)
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.15, 0.4])
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4])
 def test_sigkill_at_any_moment_loses_nothing(delay, tmp_path, whole):
     out = tmp_path / "run"
     pid = fork(lambda: run(SCENE, out=out, progress=False) and 0)
