@@ -1,11 +1,13 @@
 """Runs with a progress bar, checkpoints and resumable results folders.
 
-Results folder (one per run, DESIGN.md)::
+Results folder (one per run, DESIGN.md; its rules live in :mod:`collide.dem.folder`)::
 
     scene.json          the scene (every field, arrays as lists) and its fingerprint
     version.json        collide version, git commit, Python/NumPy/numba versions
-    checkpoint.npz      the last good state (written atomically), step, dt, counters,
-                        the scene (JSON) and the code version
+    checkpoint.npz      the last good state (every field of State), step, dt, the time
+                        series up to it, the frames count, the scene (JSON) and the code
+                        version; with a SHA-256 of its contents
+    checkpoint.prev.npz the checkpoint before it (the fallback)
     series.npz          time series at every output: t, kinetic_translational,
                         kinetic_rotational, temperature, mean_vx, mean_height,
                         max_compression [s, J, J, m^2/s^2, m/s, m, 1] (the last: largest
@@ -14,12 +16,15 @@ Results folder (one per run, DESIGN.md)::
                         velocities, spins (mobile spheres, x wrapped into [0, length))
     summary.json        written when a run call ends: dt, steps, wall time, speed,
                         steady-state test
-    failure.json, failed_state.npz   only if a run stopped on an overlap or NaN
+    collide.lock        the writer's PID, while a run holds the folder
+    failure.json, failed_state.npz   only if a run stopped on a failure check
 
-A run started on a folder that holds a checkpoint of the same scene resumes
-from it (frames and series written after that checkpoint are discarded and
-recomputed, bit for bit: the state carries everything the integrator needs).
-An interrupted run loses at most one checkpoint interval.
+Every file is written atomically (temporary name, fsync, rename) and every ``.npz``
+carries a checksum. A run started on a folder that holds a checkpoint of the same
+scene resumes from it (frames and series written after that checkpoint are
+discarded and recomputed, bit for bit: the state carries everything the
+integrator needs). An interrupted run loses at most one checkpoint interval (none
+on Ctrl-C: the last completed output is checkpointed first).
 """
 
 from __future__ import annotations

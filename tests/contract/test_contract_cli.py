@@ -74,6 +74,7 @@ def _cases():
     add([*CHUTE, "--naive"], ["naive", "--alpha"])  # --naive without --alpha
     add([*CHUTE, "--frob"], ["--frob"])
     add([*CHUTE, "--out", ""], ["out"])
+    add([*CHUTE, "--out", "/proc/collide-nowhere/run"], ["out", "/proc/collide-nowhere"])
     # --- export lammps ---------------------------------------------------------------
     for v in POSITIVE_BAD + ["1e308", "1e-320"]:
         add([*EXPORT, "--alpha", v], names_of("--alpha"))
@@ -92,6 +93,7 @@ def _cases():
     add([*EXPORT, "--naive"], ["naive", "--alpha"])
     add([*EXPORT, "NO_OUT"], ["--out"])  # --out is required
     add([*EXPORT, "--out", ""], ["folder", "out"])
+    add([*EXPORT, "--out", "/proc/collide-nowhere/run"], ["folder", "/proc/collide-nowhere"])
     add(["export"], ["engine"])
     add(["export", "gromacs"], ["gromacs", "engine"])
     # --- lammps-run ----------------------------------------------------------------------
