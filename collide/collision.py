@@ -20,6 +20,19 @@ Two ends of the collision are offered (the force criterion is the default):
 evaluates the shipped approximant (:mod:`collide.fast`), generated from the
 mpmath reference (:mod:`collide.reference`) by ``scripts/fit_restitution.py``.
 
+JAX transformations
+-------------------
+:func:`restitution`, :func:`duration`, :func:`damping_parameter`,
+:func:`restitution_for`, :func:`collision_for` and the pure SI function
+:func:`restitution_si` work under ``jax.jit``, ``jax.vmap`` and ``jax.grad``.
+The rule: a NumPy or Python number in gives NumPy out (a float for a float, an
+array of the same shape for an array), validated with a clear
+:class:`~collide.errors.InputError`; a jax array (or tracer) in gives a jax
+array out, computed in jax.numpy (float64). Concrete jax arrays are validated
+like NumPy input; traced values cannot be inspected, so they are checked at run
+time with ``equinox.error_if`` (an out-of-range value raises when the compiled
+function runs; the message names the parameter and the valid range).
+
 References
 ----------
 T. Pöschel, C. Salueña and T. Schwager, Phys. Rev. E 64, 011308 (2001),
@@ -38,11 +51,12 @@ import numpy as np
 
 from . import _generated as gen
 from . import _validate as check
+from .errors import InputError, SolverError
 from .materials import Material, material, pair
 from .scaling import naive_scale, scale
 
-__all__ = ["restitution", "collision", "CollisionResult", "damping_parameter",
-           "restitution_for", "restitution_vs_alpha", "collision_for", "pade_restitution",
+__all__ = ["restitution", "duration", "collision", "CollisionResult", "damping_parameter",
+           "restitution_for", "restitution_si", "damping_si", "restitution_vs_alpha", "collision_for", "pade_restitution",
            "ramirez_series", "pade_variable", "END_CRITERIA", "METHODS", "RAMIREZ_C1",
            "RAMIREZ_C2"]
 
@@ -62,6 +76,35 @@ _PADE = {
     "3/6": ([1.0, 1.07232, 0.574198, 0.141552],
             [1.0, 1.07232, 1.72765, 1.37842, 1.19449, 0.467273, 0.235585]),
 }
+
+
+def _is_jax(*values):
+    """True when any value is a jax array or tracer: the jax.numpy route."""
+    import jax
+
+    return any(isinstance(v, jax.Array) for v in values)
+
+
+def _check_jax(name, value, valid, ok):
+    """Validate a jax value: concretely (InputError) or, traced, with eqx.error_if."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    if not isinstance(value, jax.core.Tracer):
+        arr = np.asarray(value)
+        if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number)
+                                       or arr.dtype == bool):
+            check.finite(name, value)
+        checker = {"finite and >= 0": check.nonnegative, "finite and > 0": check.positive}
+        checker[valid](name, np.asarray(arr, dtype=np.float64))
+        return jnp.asarray(value, dtype=jnp.float64)
+    x = jnp.asarray(value, dtype=jnp.float64)
+    return eqx.error_if(x, ~(ok(x) & jnp.isfinite(x)), f"{name} is invalid: must be {valid}")
+
+
+def _check_b_jax(b):
+    return _check_jax("b", b, "finite and >= 0", lambda x: x >= 0)
 
 
 def _check_b(b):
@@ -129,10 +172,7 @@ def collision(b, *, end="force", trajectory=False, n_points=201) -> CollisionRes
 
     check.choice("end", end, END_CRITERIA)
     bb = _check_b(b)
-    out = ode.solve(bb, end)
-    if not np.all(out["ok"]):
-        bad = np.asarray(bb).reshape(-1)[~out["ok"].reshape(-1)][0]
-        raise RuntimeError(f"collision at b = {bad!r} did not reach its end event")
+    out = ode.solve_checked(bb, end)
     traj = None
     if trajectory:
         if np.ndim(bb) != 0:
@@ -172,12 +212,36 @@ def _evaluate(b, end, method, field, fast_name):
     """``field`` of :func:`collision` (``method="ode"``) or ``fast.<fast_name>``."""
     check.choice("end", end, END_CRITERIA)
     check.choice("method", method, METHODS)
+    if _is_jax(b):
+        return _evaluate_jax(b, end, method, field, fast_name)
     bb = _check_b(b)
     if method == "ode":
         return getattr(collision(bb, end=end), field)
     from . import fast
 
     return _shape_like(getattr(fast, fast_name)(bb, end), b)
+
+
+def _evaluate_jax(b, end, method, field, fast_name):
+    import jax
+
+    from . import fast
+
+    bb = _check_b_jax(b)
+    if method == "ode":
+        from . import ode
+
+        return ode.differentiable(field, end)(bb)
+    limit = fast.jax_range(field if field == "e" else "duration", end)
+    if np.isfinite(limit):
+        import equinox as eqx
+
+        if not isinstance(b, jax.core.Tracer):
+            check.in_range("b", np.asarray(b, dtype=np.float64), 0.0, limit, lo_open=False,
+                           hi_open=False)
+        bb = eqx.error_if(bb, bb > limit, f"b is invalid: must be in [0, {limit}] for "
+                                          f"the {end} end's {field} under jax (method='fast')")
+    return getattr(fast, f"{fast_name}_jax")(bb, end)
 
 
 def _material(m):
@@ -192,6 +256,141 @@ def _pair(material_1, radius_1, material_2, radius_2, A):
         raise ValueError(f"A = None is invalid: the dissipative constant of "
                          f"{_material(material_1).name!r} is unknown; pass A= [s] >= 0 (CLI: --A)")
     return p
+
+
+def _pair_jax(material_1, radius_1, material_2, radius_2, A):
+    """(kappa, m_eff, A) as jax values: radii and A may be traced (the materials' numbers
+    are concrete); ``radius_2 = inf`` (concrete) is a wall."""
+    m1 = _material(material_1)
+    m2 = m1 if material_2 is None else _material(material_2)
+    if A is None:
+        p = _pair(m1, 1.0, m2, None if radius_2 is None else 1.0, None)  # checks A
+        A = p.A
+    wall = radius_2 is not None and not _is_jax(radius_2) and np.isposinf(radius_2)
+    return _pair_arrays(Y_1=m1.Y, nu_1=m1.nu, rho_1=m1.rho, radius_1=radius_1, Y_2=m2.Y,
+                        nu_2=m2.nu, rho_2=m2.rho, radius_2=None if wall else radius_2,
+                        wall=wall, A=A)
+
+
+def _pair_arrays(*, Y_1, nu_1, rho_1, radius_1, Y_2, nu_2, rho_2, radius_2, wall, A):
+    """kappa [N/m^(3/2)], m_eff [kg] and A [s] (jax), from the generated formulas (eq. 2)."""
+    import jax.numpy as jnp
+
+    pos = "finite and > 0"
+    Y_1, rho_1, radius_1 = (_check_jax(n, v, pos, lambda x: x > 0) for n, v in
+                            (("Y", Y_1), ("rho", rho_1), ("radius_1", radius_1)))
+    nu_1 = _check_nu(nu_1, "nu")
+    Y_2 = Y_1 if Y_2 is None else _check_jax("Y_2", Y_2, pos, lambda x: x > 0)
+    nu_2 = nu_1 if nu_2 is None else _check_nu(nu_2, "nu_2")
+    rho_2 = rho_1 if rho_2 is None else _check_jax("rho_2", rho_2, pos, lambda x: x > 0)
+    A = _check_jax("A", A, "finite and >= 0", lambda x: x >= 0)
+    m1 = gen.sphere_mass(rho_1, radius_1)
+    if wall:
+        r_eff, m_eff = radius_1, m1
+    else:
+        r2 = radius_1 if radius_2 is None else _check_jax("radius_2", radius_2, pos,
+                                                          lambda x: x > 0)
+        r_eff = gen.effective_radius(radius_1, r2)
+        m_eff = gen.effective_mass(m1, gen.sphere_mass(rho_2, r2))
+    kappa = gen.hertz_kappa(Y_1, nu_1, Y_2, nu_2, r_eff)
+    return jnp.asarray(kappa), jnp.asarray(m_eff), A
+
+
+def _check_nu(nu, name):
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    if not isinstance(nu, jax.core.Tracer):
+        check.in_range(name, nu, -1.0, 0.5)
+        return jnp.asarray(nu, dtype=jnp.float64)
+    x = jnp.asarray(nu, dtype=jnp.float64)
+    return eqx.error_if(x, ~((x > -1) & (x < 0.5)), f"{name} is invalid: must be in (-1, 0.5)")
+
+
+def _speed_jax(impact_speed):
+    return _check_jax("impact_speed", impact_speed, "finite and > 0", lambda x: x > 0)
+
+
+def restitution_si(impact_speed, *, Y, nu, rho, A, radius_1, radius_2=None, Y_2=None,
+                   nu_2=None, rho_2=None, wall=False, end="force", method="fast"):
+    """e of an impact from plain SI numbers: a pure function for ``jax.grad`` and fits.
+
+    Signature (keywords after the speed)::
+
+        restitution_si(impact_speed, *, Y, nu, rho, A, radius_1, radius_2=None,
+                       Y_2=None, nu_2=None, rho_2=None, wall=False, end="force",
+                       method="fast")
+
+    Differentiable (``jax.grad``, ``jax.jacfwd``) in ``impact_speed``, ``Y``, ``nu``,
+    ``rho``, ``A``, the radii and the second body's constants; vectorised by
+    broadcasting or ``jax.vmap``. NumPy input gives NumPy output (checked,
+    :class:`~collide.errors.InputError`); jax input gives jax output (traced values
+    checked at run time, see the module docstring).
+
+    .. math:: e = e(b),\\quad b = \\tfrac32 \\left(\\tfrac54\\right)^{3/5} A
+              \\left(\\kappa/m_{\\rm eff}\\right)^{2/5} g^{1/5}\\quad\\text{(eq. 6)},
+
+    kappa from eq. (2) with R_eff = R_1 R_2/(R_1 + R_2), m_eff = m_1 m_2/(m_1 + m_2).
+
+    Parameters
+    ----------
+    impact_speed : float or array
+        g [m/s], > 0.
+    Y, nu, rho : float or array
+        Young modulus [Pa] > 0, Poisson ratio in (-1, 0.5), density [kg/m^3] > 0 of
+        sphere 1.
+    A : float or array
+        Dissipative constant [s], >= 0 (eq. 3).
+    radius_1 : float or array
+        [m], > 0.
+    radius_2 : float or array, optional
+        [m], > 0; defaults to ``radius_1``. Ignored when ``wall=True``.
+    Y_2, nu_2, rho_2 : float or array, optional
+        Body 2 (or the wall's material, which enters kappa through Y_2, nu_2);
+        default: body 1's.
+    wall : bool
+        A sphere on a flat rigid wall: R_eff = R_1, m_eff = m_1 (the usual lab drop).
+    end : {"force", "geometric"}
+    method : {"fast", "ode"}
+
+    Returns
+    -------
+    float, ndarray or jax array
+    """
+    b = damping_si(impact_speed, Y=Y, nu=nu, rho=rho, A=A, radius_1=radius_1,
+                   radius_2=radius_2, Y_2=Y_2, nu_2=nu_2, rho_2=rho_2, wall=wall)
+    return restitution(b, end=end, method=method)
+
+
+def damping_si(impact_speed, *, Y, nu, rho, A, radius_1, radius_2=None, Y_2=None, nu_2=None,
+               rho_2=None, wall=False):
+    """b of eq. (6) from plain SI numbers (arguments as :func:`restitution_si`)."""
+    import jax.numpy as jnp
+
+    values = (impact_speed, Y, nu, rho, A, radius_1, radius_2, Y_2, nu_2, rho_2)
+    as_numpy = not _is_jax(*values)
+    if wall is not True and wall is not False:
+        raise InputError(f"wall = {wall!r} is invalid: must be True or False")
+    if radius_2 is not None and not _is_jax(radius_2) and np.isposinf(radius_2):
+        wall = True
+    kappa, m_eff, A = _pair_arrays(Y_1=Y, nu_1=nu, rho_1=rho, radius_1=radius_1, Y_2=Y_2,
+                                   nu_2=nu_2, rho_2=rho_2, radius_2=radius_2, wall=wall, A=A)
+    g = _speed_jax(impact_speed)
+    b = gen.damping_b(A, kappa, m_eff, g)
+    if as_numpy:
+        return _finite_b(np.asarray(b), impact_speed, radius_1)
+    return jnp.asarray(b)
+
+
+def _finite_b(b, impact_speed, radius):
+    """NumPy b: an overflow reported against the inputs that caused it."""
+    if not np.all(np.isfinite(b)) or np.any(b < 0):
+        raise InputError(
+            f"radius_1 = {radius!r}, impact_speed = {impact_speed!r} are invalid: "
+            f"b = {np.asarray(b).reshape(-1)[0]!r} is not a finite number (overflow); "
+            "keep R, g within about 1e-100 .. 1e100")
+    return _shape_like(b, b)
 
 
 def damping_parameter(impact_speed, material_1, radius_1, material_2=None, radius_2=None, *,
@@ -211,10 +410,20 @@ def damping_parameter(impact_speed, material_1, radius_1, material_2=None, radiu
         [m]; ``radius_2`` defaults to ``radius_1``, ``math.inf`` is a wall.
     A : float, optional
         Dissipative constant [s] overriding the materials'.
+
+    ``impact_speed``, the radii and ``A`` may be jax arrays or tracers (``jax.grad``
+    works in each); to differentiate in Y, nu, rho use :func:`restitution_si`.
     """
+    if _is_jax(impact_speed, radius_1, radius_2, A):
+        import jax.numpy as jnp
+
+        kappa, m_eff, AA = _pair_jax(material_1, radius_1, material_2, radius_2, A)
+        return jnp.asarray(gen.damping_b(AA, kappa, m_eff, _speed_jax(impact_speed)))
     g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
     p = _pair(material_1, radius_1, material_2, radius_2, A)
-    return _shape_like(gen.damping_b(p.A, p.kappa, p.m_eff, g), impact_speed)
+    b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
+    _finite_b(b, impact_speed, radius_1)
+    return _shape_like(b, impact_speed)
 
 
 def restitution_for(impact_speed, material_1, radius_1, material_2=None, radius_2=None, *,
@@ -222,6 +431,8 @@ def restitution_for(impact_speed, material_1, radius_1, material_2=None, radius_
     """Coefficient of restitution of an impact in SI units: e(b(impact_speed, ...)).
 
     Vectorised over ``impact_speed``; see :func:`damping_parameter`, :func:`restitution`.
+    Differentiable in ``impact_speed``, the radii and ``A`` (pass jax values); in the
+    material constants through :func:`restitution_si`.
     """
     b = damping_parameter(impact_speed, material_1, radius_1, material_2, radius_2, A=A)
     return restitution(b, end=end, method=method)
@@ -229,10 +440,23 @@ def restitution_for(impact_speed, material_1, radius_1, material_2=None, radius_
 
 def collision_for(impact_speed, material_1, radius_1, material_2=None, radius_2=None, *,
                   A=None, end="force", method="fast"):
-    """b, e, tau_c and the duration in seconds for an impact in SI units (dict of arrays)."""
+    """b, e, tau_c and the duration in seconds for an impact in SI units (dict of arrays).
+
+    jax values for ``impact_speed``, the radii or ``A`` give jax values (jit/grad/vmap).
+    """
+    check.choice("end", end, END_CRITERIA)
+    check.choice("method", method, METHODS)
+    if _is_jax(impact_speed, radius_1, radius_2, A):
+        kappa, m_eff, AA = _pair_jax(material_1, radius_1, material_2, radius_2, A)
+        g = _speed_jax(impact_speed)
+        b = gen.damping_b(AA, kappa, m_eff, g)
+        e, tau_c = restitution(b, end=end, method=method), duration(b, end=end, method=method)
+        return {"speed": g, "b": b, "e": e, "duration": tau_c,
+                "duration_s": tau_c * gen.tau0(m_eff, kappa, g)}
     g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
     p = _pair(material_1, radius_1, material_2, radius_2, A)
     b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
+    _finite_b(b, impact_speed, radius_1)
     if method == "ode":
         res = collision(b, end=end)
         e, tau_c = res.e, res.duration

@@ -13,18 +13,44 @@ from the reference):
 
 * ``end="force"``: e = b^(-5/3) (K_f + (a ln b + a') b^(-5/3) + ...): with
   x = b^(-2/3) X, tau = b^(-2/3) T, eq. (6) becomes X'' + sqrt(X) X' +
-  (5/4) b^(-5/3) X^(3/2) = 0, and the force ends (at the inflection of the
-  return) when X' = -(5/4) b^(-5/3) X;
+  (5/4) eps X^(3/2) = 0 with eps = b^(-5/3), and the force ends (at the
+  inflection of the return) when X' = -(5/4) eps X. The duration: for eps -> 0,
+  X' = 1 - (2/3) X^(3/2) relaxes to X_inf = (3/2)^(2/3) at the rate
+  lambda = sqrt(X_inf) = (3/2)^(1/3); the velocity vanishes when the fast mode
+  has decayed to O(eps) and the force when it has decayed to O(eps^2) (where it
+  balances the creep acceleration (25/16) eps^2 X), so
+
+  .. math:: \\tau_c b^{2/3} = \\frac{10}{3\\lambda}\\ln b + \\beta
+            + \\sum_{j=1}^{3} \\varepsilon^j \\sum_{k=0}^{j+1} c_{jk} \\ln^k b
+
+  (fitted on b in [10^2.5, 1e8]; the leading coefficient, fixed, agrees with a
+  free fit to 1e-15);
 * ``end="geometric"``: e = K_g b^(-5): for large b the return creeps along the
   force-free manifold b v + (5/4) x = 0, which forgets the start; in the scaled
   variables y = Y/b^2, v = V/b^5, sigma = b^3 S (eq. 6 without b, V(0) = b^5)
   the exit speed is universal, V_end = K_g. The approach is faster than
   exponential (|e b^5/K_g - 1| < 1e-13 for b > 7).
 
-The coefficients live in ``collide/data/restitution_fast.json``, generated from
-:mod:`collide.reference` by ``scripts/fit_restitution.py``; max |e - e_ref| is
-below 1e-12 on b in [0, 1e3] (checked at points not used in the fit).
-Durations beyond their fitted range fall back to the diffrax solve.
+Near b = 0 the derivatives come from power series of log q in sqrt(b) (the
+``small`` entries; the piecewise fit's derivative carries 1/sqrt(b)).
+
+The coefficients live in ``collide/data/restitution_fast.json`` (one home for
+both back ends), generated from :mod:`collide.reference` by
+``scripts/fit_restitution.py``; max |e - e_ref| is below 1e-12 on b in [0, 1e3]
+(checked at points not used in the fit).
+
+Two back ends read the same table:
+
+* NumPy (:func:`restitution`, :func:`duration`): in-place, chunked, a float64
+  array in, an array of its shape out;
+* jax.numpy (:func:`restitution_jax`, :func:`duration_jax`): works under
+  ``jax.jit``, ``jax.vmap`` and ``jax.grad`` (derivatives from a custom JVP:
+  the derivative of the fitted polynomial, of the tails, and of the small-b
+  series near 0).
+
+Geometric durations beyond their fitted range (b > 100) come from the diffrax
+solve (NumPy back end; a solve that fails raises :class:`~collide.errors.SolverError`);
+the jax back end has no such tail and refuses them (``eqx.error_if``).
 """
 
 from __future__ import annotations
@@ -35,7 +61,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["restitution", "duration", "table", "DATA_PATH"]
+__all__ = ["restitution", "duration", "restitution_jax", "duration_jax", "table",
+           "DATA_PATH", "jax_range"]
 
 DATA_PATH = Path(__file__).with_name("data") / "restitution_fast.json"
 _CHUNK = 1 << 14
@@ -47,9 +74,11 @@ def table():
     with open(DATA_PATH) as fh:
         raw = json.load(fh)
     for piece in raw["pieces"].values():
-        coefT = np.array(piece["coef"], dtype=np.float64).T  # (deg + 1, M)
-        piece["rows"] = [np.ascontiguousarray(row) for row in coefT]
+        piece["array"] = np.array(piece["coef"], dtype=np.float64)  # (M, deg + 1)
+        piece["rows"] = [np.ascontiguousarray(row) for row in piece["array"].T]
         piece["W"] = np.sqrt(piece["B"]) / (np.sqrt(piece["B"]) + piece["c"])
+    for series in raw["small"].values():
+        series["array"] = np.array(series["coef"], dtype=np.float64)
     return raw
 
 
@@ -87,14 +116,31 @@ def _piecewise(b, piece):
     return out
 
 
-def _tail_e(b, end):
+# --- large-b tails: written once for both back ends (xp = numpy or jax.numpy) -----
+def _tail_e(b, end, xp=np):
     tail = table()["tails"][end]
     if end == "geometric":
         return tail["K"] * b ** -5.0
-    lb, eps = np.log(b), b ** (-5.0 / 3.0)
+    lb, eps = xp.log(b), b ** (-5.0 / 3.0)
     poly = tail["K"] + eps * (tail["a1"] * lb + tail["a0"]) \
         + eps**2 * (tail["b2"] * lb**2 + tail["b1"] * lb + tail["b0"])
     return eps * poly
+
+
+def _tail_duration_force(b, xp=np):
+    """tau_c for b > B (force end): see the module docstring."""
+    tail = table()["tails"]["force"]["duration"]
+    lb, eps = xp.log(b), b ** (-5.0 / 3.0)
+    total = tail["alpha"] * lb + tail["beta"]
+    coef, epsj = iter(tail["coef"]), 1.0
+    for j in range(1, tail["J"] + 1):
+        epsj = epsj * eps
+        poly = 0.0
+        cs = [next(coef) for _ in range(j + 2)]
+        for c in cs[::-1]:
+            poly = poly * lb + c
+        total = total + epsj * poly
+    return total * b ** (-2.0 / 3.0)
 
 
 def restitution(b, end="force"):
@@ -112,15 +158,125 @@ def restitution(b, end="force"):
 
 
 def duration(b, end="force"):
-    """tau_c(b) from the shipped approximant; beyond its range, the diffrax solve."""
+    """tau_c(b) from the shipped approximant (b: float64 array >= 0, already checked).
+
+    Beyond the fitted range: the force end's large-b series; the geometric end's
+    diffrax solve (a failed solve raises :class:`~collide.errors.SolverError`).
+    """
     b = np.asarray(b, dtype=np.float64)
     flat = b.reshape(-1)
     piece = table()["pieces"][f"duration_{end}"]
     inside = flat <= piece["B"]
+    if inside.all():
+        return _piecewise(flat, piece).reshape(b.shape)
     out = np.empty_like(flat)
     out[inside] = _piecewise(flat[inside], piece)
-    if not inside.all():
+    if end == "force":
+        out[~inside] = _tail_duration_force(flat[~inside])
+    else:
         from . import ode
 
-        out[~inside] = ode.solve(flat[~inside], end)["duration"]
+        out[~inside] = ode.solve_checked(flat[~inside], end)["duration"]
     return out.reshape(b.shape)
+
+
+# --- jax.numpy back end ---------------------------------------------------------------
+def jax_range(quantity, end):
+    """Largest b the jax back end evaluates for ``quantity`` ("e" or "duration")."""
+    if quantity == "duration" and end == "geometric":
+        return table()["pieces"]["duration_geometric"]["B"]
+    return np.inf
+
+
+def _log_piece_jnp(b, piece):
+    import jax.numpy as jnp
+
+    coef = jnp.asarray(piece["array"])
+    M, c = piece["M"], piece["c"]
+    s = jnp.sqrt(b)
+    u = s / (s + c) * (M / piece["W"])
+    k = jnp.clip(jnp.floor(u), 0, M - 1)
+    t = 2.0 * (u - k) - 1.0
+    ck = coef[k.astype(jnp.int32)]
+    r = ck[..., -1]
+    for j in range(coef.shape[1] - 2, -1, -1):
+        r = r * t + ck[..., j]
+    return r
+
+
+def _log_tail_jnp(b, quantity, end):
+    import jax.numpy as jnp
+
+    if quantity == "e":
+        return jnp.log(_tail_e(b, end, jnp))
+    if end == "force":
+        return jnp.log(_tail_duration_force(b, jnp))
+    return jnp.full_like(b, jnp.nan)  # refused by the caller (jax_range)
+
+
+def _log_value_jnp(b, quantity, end):
+    """log q(b) (elementwise, jnp), the fit inside [0, B] and the tail beyond."""
+    import jax.numpy as jnp
+
+    piece = table()["pieces"][f"{quantity}_{end}"]
+    B = piece["B"]
+    inside = b <= B
+    b_in = jnp.where(inside, b, B)  # both branches stay finite (no NaN in a tangent)
+    b_out = jnp.where(inside, 2.0 * B, b)
+    return jnp.where(inside, _log_piece_jnp(b_in, piece), _log_tail_jnp(b_out, quantity, end))
+
+
+def _dlog_small_jnp(b, series):
+    """d log q / db from the series log q = sum a_k z^k, z = sqrt(b)/s (a_1 = 0)."""
+    import jax.numpy as jnp
+
+    a, s_max = series["array"], series["s_max"]
+    z = jnp.sqrt(b) / s_max
+    r = jnp.zeros_like(b)
+    for k in range(a.size - 1, 1, -1):
+        r = r * z + k * a[k]
+    return r / (2.0 * s_max**2)
+
+
+def _dlog_jnp(b, quantity, end):
+    """d log q / db (elementwise): the series below s_max^2, else the fit's derivative."""
+    import jax
+    import jax.numpy as jnp
+
+    series = table()["small"][f"{quantity}_{end}"]
+    b_small = series["s_max"] ** 2
+    small = b < b_small
+    b_s = jnp.where(small, b, b_small)
+    b_l = jnp.where(small, b_small, b)
+    _, d_large = jax.jvp(lambda x: _log_value_jnp(x, quantity, end), (b_l,),
+                         (jnp.ones_like(b_l),))
+    return jnp.where(small, _dlog_small_jnp(b_s, series), d_large)
+
+
+@lru_cache(maxsize=None)
+def _jax_function(quantity, end):
+    import jax
+    import jax.numpy as jnp
+
+    @jax.custom_jvp
+    def q(b):
+        return jnp.exp(_log_value_jnp(b, quantity, end))
+
+    @q.defjvp
+    def q_jvp(primals, tangents):
+        (b,), (db,) = primals, tangents
+        value = q(b)
+        return value, value * _dlog_jnp(b, quantity, end) * db
+
+    return q
+
+
+def restitution_jax(b, end="force"):
+    """e(b) in jax.numpy (b: float64 jax array >= 0; jit/vmap/grad-able)."""
+    return _jax_function("e", end)(b)
+
+
+def duration_jax(b, end="force"):
+    """tau_c(b) in jax.numpy (b: float64 jax array >= 0, and <= 100 for the geometric
+    end: see :func:`jax_range`)."""
+    return _jax_function("duration", end)(b)

@@ -56,6 +56,7 @@ import optimistix as optx
 import sympy as sp
 
 from . import symbolic
+from .errors import SolverError
 
 __all__ = ["SOLVERS", "END_CRITERIA", "solve", "solve_batch", "solve_scalar", "trajectory",
            "tolerance_solver", "DEFAULT_RTOL", "DEFAULT_ATOL", "DEFAULT_SOLVER"]
@@ -144,10 +145,13 @@ def _solve_one(b, end, solver_name, rtol, atol, max_steps):
     s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
     y, v, tau, dis = (a[-1] for a in s2.ys)
-    ok = (s1.result == dfx.RESULTS.event_occurred) & (s2.result == dfx.RESULTS.event_occurred)
+    ok1 = s1.result == dfx.RESULTS.event_occurred
+    ok = ok1 & (s2.result == dfx.RESULTS.event_occurred)
+    result = jnp.where(ok1, s2.result._value, s1.result._value)  # diffrax's RESULTS code
     steps = s1.stats["num_steps"] + s2.stats["num_steps"]
     return {"e": _restitution(y, v, dis, b), "duration": tau, "max_compression": mid[0] ** 2,
-            "end_compression": y**2, "sigma_end": s2.ts[-1], "num_steps": steps, "ok": ok}
+            "end_compression": y**2, "sigma_end": s2.ts[-1], "num_steps": steps, "ok": ok,
+            "result": result}
 
 
 def _restitution(y, v, dis, b):
@@ -187,6 +191,32 @@ def solve(b, end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFA
     fn = _compiled(end, solver, float(rtol), float(atol), True)
     out = fn(jnp.asarray(padded))
     return {k: np.asarray(a)[:n].reshape(b.shape) for k, a in out.items()}
+
+
+def failure_message(code):
+    """diffrax's message for a RESULTS code (``solve(...)["result"]``)."""
+    code = int(code)
+    if code == dfx.RESULTS.successful._value:
+        return ("the integration reached its bound on the regularised time without the end "
+                "event (sigma_max)")
+    try:
+        return str(dfx.RESULTS._index_to_message[code])
+    except (AttributeError, IndexError):  # equinox internals moved
+        return f"diffrax RESULTS code {code}"
+
+
+def solve_checked(b, end="force", **kwargs):
+    """:func:`solve`, raising :class:`~collide.errors.SolverError` (with diffrax's
+    message) where a collision did not reach its end event."""
+    out = solve(b, end, **kwargs)
+    ok = np.asarray(out["ok"]).reshape(-1)
+    if not ok.all():
+        flat = np.asarray(b, dtype=np.float64).reshape(-1)
+        i = int(np.argmin(ok))
+        message = failure_message(np.asarray(out["result"]).reshape(-1)[i])
+        raise SolverError(f"the collision at b = {flat[i]!r} ({end} end) did not reach its "
+                          f"end event: diffrax: {message}")
+    return out
 
 
 def solve_batch(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):

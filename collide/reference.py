@@ -28,6 +28,7 @@ One integration gives both ends (the force end comes first). With the default
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -116,7 +117,12 @@ def reference(b, *, digits=40, geometric=True, order=ORDER, max_steps=10**6) -> 
     """
     bq = Fraction(b) if not isinstance(b, float) else Fraction(b)
     check.nonnegative("b", float(bq))
-    bits = int(digits * 3.33) + 40
+    # The force end is located by b v + (5/4) y^2 = 0, whose slope in sigma is only
+    # (5/2) y v there: an absolute error dv moves tau_c by ~ b dv / v'. The fixed-point
+    # precision is absolute, so large b needs more bits (4 digits per decade of b:
+    # digits=30 vs 45 then agree to 1e-25 on tau_c at b = 1e8; without, 2.5e-12).
+    extra = 4.0 * math.log10(float(bq)) if bq > 1 else 0.0
+    bits = int((digits + extra) * 3.33) + 40
     tol = 1 << 40  # tail below 2^-(bits-40)
     one = 1 << bits
     B = _fixed(bq, bits)

@@ -103,9 +103,96 @@ def fit_force_tail(cache):
             "max_relative_residual_1e3_1e8": resid}
 
 
+#: small-b series: log q = sum_k a_k z^k, z = sqrt(b) / SMALL_S (a_1 = 0), on b <= SMALL_S^2
+SMALL_S, SMALL_DEG, SMALL_N = 0.05, 14, 40
+
+
+def fit_small(cache_digits=40):
+    """log e and log tau_c near b = 0 as power series in z = sqrt(b)/SMALL_S (a_1 = 0).
+
+    The piecewise fit in w(b) is accurate in value but its derivative d/db =
+    (dw/db) d/dw carries 1/sqrt(b): the series gives de/db and dtau_c/db to
+    full accuracy down to b = 0 (where d log e/db = -c1). Fitted by least squares
+    at 40 digits on Chebyshev points; no z^1 term (the expansions start
+    1 + O(b), Schwager & Pöschel 2008).
+    """
+    with mpmath.workdps(60):
+        ss = mpmath.mpf(SMALL_S)
+        zs = [(1 - mpmath.cos(mpmath.pi * (k + mpmath.mpf(1) / 2) / SMALL_N)) / 2
+              for k in range(SMALL_N)]
+        refs = []
+        for z in zs:
+            b = float((z * ss) ** 2)
+            refs.append((mpmath.sqrt(mpmath.mpf(b)) / ss, reference(b, digits=cache_digits)))
+        out = {}
+        for end in ("force", "geometric"):
+            for quantity in ("e", "duration"):
+                powers = [k for k in range(SMALL_DEG + 1) if k != 1]
+                A = mpmath.matrix([[z**k for k in powers] for z, _ in refs])
+                y = mpmath.matrix([mpmath.log(value(r, end, quantity)) for _, r in refs])
+                Q, R = mpmath.qr(A)
+                sol = mpmath.lu_solve(R[:A.cols, :A.cols], (Q.T * y)[:A.cols])
+                resid = max(abs((A * sol)[i] - y[i]) for i in range(A.rows))
+                coef = [0.0] * (SMALL_DEG + 1)
+                for k, c in zip(powers, sol):
+                    coef[k] = float(c)
+                out[f"{quantity}_{end}"] = {"s_max": SMALL_S, "coef": coef,
+                                            "max_residual_log": float(resid)}
+    return out
+
+
+#: force-end duration for large b: tau b^(2/3) = alpha ln b + sum_j eps^j P_j(ln b)
+TAU_TAIL_J = 3
+
+
+def tau_tail_alpha():
+    """alpha = 10 / (3 lambda), lambda = (3/2)^(1/3) (see :mod:`collide.fast`)."""
+    return 10 / (3 * mpmath.cbrt(mpmath.mpf(3) / 2))
+
+
+def _tau_tail_basis(b):
+    bm = mpmath.mpf(b)
+    eps, lb = bm ** (-mpmath.mpf(5) / 3), mpmath.log(bm)
+    row = [mpmath.mpf(1)]
+    for j in range(1, TAU_TAIL_J + 1):
+        row += [eps**j * lb**k for k in range(j + 2)]
+    return row
+
+
+def fit_force_duration_tail(cache):
+    """tau_c b^(2/3) - alpha ln b = beta + sum_{j<=3} b^(-5j/3) sum_{k<=j+1} c_jk ln^k b.
+
+    Relative fit on b in [10^2.5, 1e8]; the residual at points between the fit
+    points is reported (not used in the fit).
+    """
+    fit_b = 10.0 ** np.arange(2.5, 8.01, 0.125)
+    check_b = 10.0 ** (np.arange(2.5, 8.0, 0.25) + 0.0625)
+    with mpmath.workdps(100):
+        alpha = tau_tail_alpha()
+
+        def scaled(b):
+            return cache.get(b, "force").duration_force * mpmath.mpf(b) ** (mpmath.mpf(2) / 3)
+
+        T = {b: scaled(b) for b in list(fit_b) + list(check_b)}
+        A = mpmath.matrix([[x / T[b] for x in _tau_tail_basis(b)] for b in fit_b])
+        y = mpmath.matrix([1 - alpha * mpmath.log(b) / T[b] for b in fit_b])
+        Q, R = mpmath.qr(A)
+        sol = mpmath.lu_solve(R[:A.cols, :A.cols], (Q.T * y)[:A.cols])
+
+        def model(b):
+            return alpha * mpmath.log(b) + sum(c * x for c, x in zip(sol, _tau_tail_basis(b)))
+
+        resid = max(abs(model(b) / T[b] - 1) for b in check_b)
+    coef = [float(c) for c in sol]
+    return {"alpha": float(alpha), "beta": coef[0], "coef": coef[1:], "J": TAU_TAIL_J,
+            "max_relative_check_error_316_1e8": float(resid)}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="coarse pieces, no file written")
+    parser.add_argument("--keep-pieces", action="store_true",
+                        help="reuse the shipped piecewise coefficients; refit series and tails")
     args = parser.parse_args(argv)
     pieces = [(n, e, q, B, c, 8 if args.quick else M, 8 if args.quick else d)
               for n, e, q, B, c, M, d in PIECES]
@@ -113,10 +200,17 @@ def main(argv=None):
     cache = Cache()
     out = {"generated_by": "scripts/fit_restitution.py", "reference_digits": DIGITS,
            "pieces": {}, "tails": {}, "max_check_error": {}}
-    for spec in pieces:
-        out["pieces"][spec[0]] = fit_piece(cache, *spec)
-        print(f"{spec[0]}: fitted ({time.time() - t0:.0f} s)", flush=True)
+    if args.keep_pieces:
+        out["pieces"] = json.loads((DATA / "restitution_fast.json").read_text())["pieces"]
+    else:
+        for spec in pieces:
+            out["pieces"][spec[0]] = fit_piece(cache, *spec)
+            print(f"{spec[0]}: fitted ({time.time() - t0:.0f} s)", flush=True)
+    out["small"] = fit_small()
+    print("small-b series:", {k: v["max_residual_log"] for k, v in out["small"].items()},
+          flush=True)
     out["tails"]["force"] = fit_force_tail(cache)
+    out["tails"]["force"]["duration"] = fit_force_duration_tail(cache)
     kg = cache.get(100.0, "geometric").e_geometric * mpmath.mpf(100) ** 5
     kg2 = cache.get(30.0, "geometric").e_geometric * mpmath.mpf(30) ** 5
     out["tails"]["geometric"] = {"K": float(kg), "relative_change_30_100": float(kg2 / kg - 1)}
