@@ -47,6 +47,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import jax
 import numpy as np
 
 from . import _generated as gen
@@ -80,8 +81,6 @@ _PADE = {
 
 def _is_jax(*values):
     """True when any value is a jax array or tracer: the jax.numpy route."""
-    import jax
-
     return any(isinstance(v, jax.Array) for v in values)
 
 

@@ -268,7 +268,8 @@ def _jax_function(quantity, end):
         value = q(b)
         return value, value * _dlog_jnp(b, quantity, end) * db
 
-    return q
+    # jitted (inlined under an outer jit): eager calls compile once, not per primitive
+    return jax.jit(q)
 
 
 def restitution_jax(b, end="force"):

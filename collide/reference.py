@@ -36,7 +36,7 @@ import mpmath
 
 from . import _validate as check
 
-__all__ = ["ReferenceResult", "reference", "ORDER"]
+__all__ = ["ReferenceResult", "reference", "derivative", "ORDER"]
 
 ORDER = 40  #: Taylor order per step
 
@@ -180,3 +180,37 @@ def reference(b, *, digits=40, geometric=True, order=ORDER, max_steps=10**6) -> 
                            duration_force=out["duration_force"],
                            duration_geometric=out.get("duration_geometric"),
                            max_compression=out["max_compression"], steps=steps)
+
+
+#: central-difference weights of order 8 for f'(b) (points b + k h, k = 1 .. 4)
+_D8 = (mpmath.mpf(4) / 5, -mpmath.mpf(1) / 5, mpmath.mpf(4) / 105, -mpmath.mpf(1) / 280)
+
+
+def derivative(b, quantity="e", end="force", *, digits=40, rel_step="1e-5"):
+    """d q / db (q = e or the duration tau_c) at b > 0 from the reference: an 8th-order
+    central difference with step h = rel_step * b, evaluated at ``digits`` digits.
+
+    Truncation ~ (h/b)^8 relative (the nearest singularity of q(b) is b = 0) and
+    rounding ~ 10^-digits / (h/b): 1e-40 and 1e-35 with the defaults, far below the
+    float64 values it checks. Returns an mpmath number.
+    """
+    check.positive("b", float(b))
+    with mpmath.workdps(digits + 10):
+        bm = mpmath.mpf(b)
+        h = bm * mpmath.mpf(rel_step)
+
+        def q(x):
+            r = reference(_exact(x), digits=digits,
+                          geometric=(end == "geometric"))
+            return r.e(end) if quantity == "e" else r.duration(end)
+
+        total = mpmath.mpf(0)
+        for k, w in enumerate(_D8, start=1):
+            total += w * (q(bm + k * h) - q(bm - k * h))
+        return total / h
+
+
+def _exact(x):
+    """An mpmath number as an exact Fraction (the reference's damping)."""
+    m, e = mpmath.mpf(x).man_exp
+    return Fraction(int(m)) * (Fraction(2) ** int(e))
