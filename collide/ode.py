@@ -81,18 +81,40 @@ _drhs = tuple(sp.lambdify(_ARGS, e, modules="jax") for e in symbolic.regularised
 _force_over_y = sp.lambdify(_ARGS, symbolic.regularised_force_expr, modules="jax")
 _dissipation = sp.lambdify(_ARGS, symbolic.regularised_dissipation_expr, modules="jax")
 _twice_potential = sp.lambdify(_ARGS, symbolic.regularised_twice_potential_expr, modules="jax")
+# The force over y, F = b v + (5/4) y^2, is carried as its own state: dF/dsigma =
+# F_y y' + F_v v' with v' = -2 y^2 F (eq. 6: the acceleration is minus the force), so
+#     dF/dsigma = F_y v - 2 y^2 F_v F,
+# linear in F. Computed from (y, v), F would lose b |dv| to cancellation; near the force
+# end F is O(b eps^2) (eps = b^(-5/3)) and its zero moves by dF / F', so that loss put
+# tau_c off by 4e-8 (b = 30) to 3e-5 (b = 1e3). Carried, F keeps the relative accuracy
+# of the step control.
+_Fs = sp.Symbol("F")
+assert sp.expand(symbolic.regularised_rhs_exprs[1]
+                 + 2 * symbolic.y_reg**2 * symbolic.regularised_force_expr) == 0
+_dforce = sp.lambdify(_ARGS + (_Fs,), sp.diff(symbolic.regularised_force_expr, symbolic.y_reg)
+                      * symbolic.regularised_rhs_exprs[0]
+                      - 2 * symbolic.y_reg**2 * sp.diff(symbolic.regularised_force_expr,
+                                                        symbolic.v) * _Fs, modules="jax")
+
+
+def force_scale(b):
+    """S(b) = (1 + b)^(7/3): the state F S is O(1) near the force end for every b, so
+    that the step control's atol never limits F (near the end F ~ b^(-7/3))."""
+    return (1.0 + b) ** (7.0 / 3.0)
 
 
 def _vector_field(t, y, args):
-    """d(y, v, tau, D)/dsigma; D = dissipated energy / b (for e near 1)."""
+    """d(y, v, tau, D, F S)/dsigma; D = dissipated energy / b (for e near 1)."""
     del t
-    yy, v, _, _ = y
-    rhs = tuple(jnp.asarray(f(yy, v, args), dtype=jnp.float64) + 0.0 * yy for f in _drhs)
-    return rhs + (_dissipation(yy, v, args),)
+    b, scale = args
+    yy, v, _, _, fs = y
+    rhs = tuple(jnp.asarray(f(yy, v, b), dtype=jnp.float64) + 0.0 * yy for f in _drhs)
+    dfs = scale * _dforce(yy, v, b, fs / scale)
+    return rhs + (_dissipation(yy, v, b), dfs)
 
 
 # diffrax calls event conditions as cond(t, y, args, **kwargs): here t is sigma,
-# y the state (y, v, tau) and args the damping b.
+# y the state (y, v, tau, D, F S) and args (b, S).
 def _cond_vmax(t, y, args, **kwargs):
     del t, args, kwargs
     return y[1]
@@ -100,14 +122,15 @@ def _cond_vmax(t, y, args, **kwargs):
 
 def _cond_force(t, y, args, **kwargs):
     del t, kwargs
-    # F / sqrt(x) = b v + (5/4) y^2 has the sign of the force while y > 0, but its
-    # continuation turns positive again past y = 0 (within one step, for small b).
-    # b v + (5/4) y |y| (C^1) keeps only the first sign change; for b = 0 it is the
-    # geometric end. Divided by 1 + b so that the root finder's |f| < atol test is
-    # scale-free.
-    yy, v = y[0], y[1]
-    past = jnp.where(yy < 0, 2.0, 0.0) * _force_over_y(yy, v, 0.0)  # (5/4) y^2 past y = 0
-    return (_force_over_y(yy, v, args) - past) / (1.0 + args)
+    # F = b v + (5/4) y^2 has the sign of the force while y > 0, but its continuation
+    # turns positive again past y = 0 (within one step, for small b). F - (5/2) y^2
+    # past y = 0, i.e. b v + (5/4) y |y| (C^1), keeps only the first sign change; for
+    # b = 0 it is the geometric end. F S is O(1) near the end (force_scale), so the
+    # root finder's |f| < atol test is scale-free.
+    b, scale = args
+    yy, fs = y[0], y[4]
+    past = jnp.where(yy < 0, 2.0, 0.0) * _force_over_y(yy, 0.0 * yy, 0.0)  # (5/4) y^2
+    return fs - scale * past
 
 
 def _cond_contact(t, y, args, **kwargs):
@@ -119,7 +142,7 @@ def _end_conds(end):
     return _cond_force if end == "force" else _cond_contact
 
 
-def _solve_phase(solver, s0, state0, b, cond, rtol, atol, saveat, max_steps):
+def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps):
     # Bisection, not Newton: where the force crosses zero slowly (large b) the
     # Newton step is dominated by rounding and never meets its step-size test.
     # Every condition here falls through zero (flip=True: no sign detection, whose
@@ -127,7 +150,7 @@ def _solve_phase(solver, s0, state0, b, cond, rtol, atol, saveat, max_steps):
     root = optx.Bisection(rtol=1e-13, atol=1e-14, flip=True)
     s_max = _SIGMA_MAX_FORCE if cond in (_cond_force, _cond_vmax) else _SIGMA_MAX
     return dfx.diffeqsolve(
-        dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=b,
+        dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=args,
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
         event=dfx.Event(cond, root_finder=root), saveat=saveat, max_steps=max_steps,
         throw=False)
@@ -137,14 +160,13 @@ def _solve_one(b, end, solver_name, rtol, atol, max_steps):
     """Scalar b -> (e, tau_c, x_max, n_steps, ok) with float64 leaves."""
     solver = SOLVERS[solver_name]()
     b = jnp.asarray(b, dtype=jnp.float64)
-    zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
-    s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
+    args, state0 = _start(b)
+    s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _cond_vmax, rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
-    mid = jax.tree.map(lambda a: a[-1], s1.ys)
-    mid = (mid[0], jnp.zeros_like(mid[1]), mid[2], mid[3])  # v = 0 exactly
-    s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol,
+    mid = _turn(s1)
+    s2 = _solve_phase(solver, s1.ts[-1], mid, args, _end_conds(end), rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
-    y, v, tau, dis = (a[-1] for a in s2.ys)
+    y, v, tau, dis, _ = (a[-1] for a in s2.ys)
     ok1 = s1.result == dfx.RESULTS.event_occurred
     ok = ok1 & (s2.result == dfx.RESULTS.event_occurred)
     result = jnp.where(ok1, s2.result._value, s1.result._value)  # diffrax's RESULTS code
@@ -152,6 +174,19 @@ def _solve_one(b, end, solver_name, rtol, atol, max_steps):
     return {"e": _restitution(y, v, dis, b), "duration": tau, "max_compression": mid[0] ** 2,
             "end_compression": y**2, "sigma_end": s2.ts[-1], "num_steps": steps, "ok": ok,
             "result": result}
+
+
+def _start(b):
+    """(args, state) at contact: y = 0, v = 1, tau = D = 0, F S = b S."""
+    scale = force_scale(b)
+    zero, one = jnp.zeros_like(b), jnp.ones_like(b)
+    return (b, scale), (zero, one, zero, zero, _force_over_y(zero, one, b) * scale)
+
+
+def _turn(sol):
+    """The state at maximal compression, with v = 0 exactly."""
+    mid = jax.tree.map(lambda a: a[-1], sol.ys)
+    return (mid[0], jnp.zeros_like(mid[1]), mid[2], mid[3], mid[4])
 
 
 def _restitution(y, v, dis, b):
@@ -252,13 +287,12 @@ def trajectory(b, end="force", n=201, *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTO
 def _compiled_trajectory(end, solver_name, rtol, atol, n):
     def run(b):
         solver = SOLVERS[solver_name]()
-        zero, one = jnp.zeros((), jnp.float64), jnp.ones((), jnp.float64)
         save = dfx.SaveAt(t1=True, dense=True)
-        s1 = _solve_phase(solver, zero, (zero, one, zero, zero), b, _cond_vmax, rtol, atol,
+        args, state0 = _start(b)
+        s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _cond_vmax, rtol, atol,
                           save, _MAX_STEPS)
-        mid = jax.tree.map(lambda a: a[-1], s1.ys)
-        mid = (mid[0], jnp.zeros_like(mid[1]), mid[2], mid[3])  # v = 0 exactly
-        s2 = _solve_phase(solver, s1.ts[-1], mid, b, _end_conds(end), rtol, atol, save,
+        mid = _turn(s1)
+        s2 = _solve_phase(solver, s1.ts[-1], mid, args, _end_conds(end), rtol, atol, save,
                           _MAX_STEPS)
         s_mid, s_end = s1.ts[-1], s2.ts[-1]
         grid = jnp.linspace(0.0, 1.0, n) * s_end
@@ -268,7 +302,7 @@ def _compiled_trajectory(end, solver_name, rtol, atol, n):
             c = s2.evaluate(jnp.clip(s, s_mid, s_end))
             return jax.tree.map(lambda p, q: jnp.where(s <= s_mid, p, q), a, c)
 
-        y, v, tau, _ = jax.vmap(at)(grid)
+        y, v, tau, _, _ = jax.vmap(at)(grid)
         return tau, y**2, v
 
     return jax.jit(run)

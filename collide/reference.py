@@ -36,7 +36,7 @@ import mpmath
 
 from . import _validate as check
 
-__all__ = ["ReferenceResult", "reference", "derivative", "ORDER"]
+__all__ = ["ReferenceResult", "reference", "derivative", "creep", "ORDER"]
 
 ORDER = 40  #: Taylor order per step
 
@@ -214,3 +214,44 @@ def _exact(x):
     """An mpmath number as an exact Fraction (the reference's damping)."""
     m, e = mpmath.mpf(x).man_exp
     return Fraction(int(m)) * (Fraction(2) ** int(e))
+
+
+def creep(Y, *, digits=30, order=ORDER, max_steps=10**6):
+    """The geometric end's creep after the force end, in the universal variables.
+
+    With y = Y/b^2, v = V/b^5, sigma = b^3 S, tau = b T, the regularised eq. (6) becomes
+    the same system with b = 1. At the force end, V + (5/4) Y^2 = 0 (the force
+    vanishes), so everything that follows depends on one number, Y_f = b^2 y_end
+    (y_end^2 = x_end = (4/5) b e_force). This integrates the b = 1 system from
+    (Y, -(5/4) Y^2) to Y = 0 and returns ``(T, V_end)``: tau_geometric = tau_force +
+    b T(Y_f), e_geometric = -V_end(Y_f) / b^5. Y is a float or Fraction > 0.
+
+    Cost: about Y steps (the creep is stiff: rate 2 Y^2 in S).
+    """
+    Yq = Fraction(Y)
+    check.positive("Y", float(Yq))
+    extra = 2.0 * math.log10(float(Yq)) if Yq > 1 else 0.0
+    bits = int((digits + extra) * 3.33) + 40
+    tol = 1 << 40
+    one = 1 << bits
+    y = _fixed(Yq, bits)
+    v = -_fixed(Fraction(5, 4) * Yq * Yq, bits)
+    t = 0
+    h = max(one // (16 * (1 + int(Yq) ** 2)), 1)
+    steps = 0
+    with mpmath.workprec(bits + 20):
+        while steps < max_steps:
+            Ys, Vs, Ts = _series(y, v, t, one, h, order, bits)
+            tail = max(abs(c) for c in (Ys[-3:] + Vs[-3:] + Ts[-3:]))
+            if tail > tol:
+                h = int(h * 0.8 * float(Fraction(tol, tail)) ** (1.0 / order))
+                continue
+            steps += 1
+            y1 = sum(Ys)
+            if y1 <= 0:
+                py, pv, pt = (_poly(c, bits) for c in (Ys, Vs, Ts))
+                u = _root(lambda u: mpmath.polyval(py[::-1], u))
+                return mpmath.polyval(pt[::-1], u), mpmath.polyval(pv[::-1], u)
+            y, v, t = y1, sum(Vs), sum(Ts)
+            h = int(h * min(2.0, 0.9 * float(Fraction(tol, max(tail, 1))) ** (1.0 / order)))
+    raise RuntimeError(f"creep at Y = {float(Yq)!r} took more than {max_steps} steps")
