@@ -222,8 +222,6 @@ def _evaluate(b, end, method, field, fast_name):
 
 
 def _evaluate_jax(b, end, method, field, fast_name):
-    import jax
-
     from . import fast
 
     bb = _check_b_jax(b)
@@ -231,15 +229,6 @@ def _evaluate_jax(b, end, method, field, fast_name):
         from . import ode
 
         return ode.differentiable(field, end)(bb)
-    limit = fast.jax_range(field if field == "e" else "duration", end)
-    if np.isfinite(limit):
-        import equinox as eqx
-
-        if not isinstance(b, jax.core.Tracer):
-            check.in_range("b", np.asarray(b, dtype=np.float64), 0.0, limit, lo_open=False,
-                           hi_open=False)
-        bb = eqx.error_if(bb, bb > limit, f"b is invalid: must be in [0, {limit}] for "
-                                          f"the {end} end's {field} under jax (method='fast')")
     return getattr(fast, f"{fast_name}_jax")(bb, end)
 
 

@@ -48,9 +48,10 @@ Two back ends read the same table:
   the derivative of the fitted polynomial, of the tails, and of the small-b
   series near 0).
 
-Geometric durations beyond their fitted range (b > 100) come from the diffrax
-solve (NumPy back end; a solve that fails raises :class:`~collide.errors.SolverError`);
-the jax back end has no such tail and refuses them (``eqx.error_if``).
+Geometric durations beyond their fitted range (b > 100): the force end followed by
+the universal creep of :func:`collide.reference.creep`, tau_g = tau_f + b T(Y_f) with
+T(Y) = (8/5) ln Y + D + sum_k d_k Y^-k (fitted; d_1 = 2, d_2 = 15/8, d_3 = 75/16 come
+out of the fit to 1e-9).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["restitution", "duration", "restitution_jax", "duration_jax", "table",
-           "DATA_PATH", "jax_range"]
+           "DATA_PATH"]
 
 DATA_PATH = Path(__file__).with_name("data") / "restitution_fast.json"
 _CHUNK = 1 << 14
@@ -143,6 +144,27 @@ def _tail_duration_force(b, xp=np):
     return total * b ** (-2.0 / 3.0)
 
 
+def _tail_duration_geometric(b, xp=np):
+    """tau_c for b > B (geometric end): the force end, then the universal creep.
+
+    After the force end the state lies on V + (5/4) Y^2 = 0 in the universal variables
+    of :func:`collide.reference.creep` (eq. 6 with b = 1; tau = b T), so tau_geometric =
+    tau_force + b T(Y_f), with Y_f = b^2 sqrt(x_end), x_end = (4/5) b e_force (exact).
+    T(Y) = (8/5) ln Y + D + sum_k d_k Y^-k, fitted for Y >= 300 (Y_f(100) = 2458).
+    """
+    creep = table()["tails"]["geometric_creep"]
+    if xp is np:
+        e_f, tau_f = restitution(b, "force"), duration(b, "force")
+    else:
+        e_f, tau_f = _jax_function("e", "force")(b), _jax_function("duration", "force")(b)
+    Y = b**2 * xp.sqrt(0.8 * b * e_f)
+    inv, T = 1.0 / Y, 0.0
+    for c in creep["coef"][::-1]:
+        T = (T + c) * inv
+    T = T + creep["log_coefficient"] * xp.log(Y) + creep["D"]
+    return tau_f + b * T
+
+
 def restitution(b, end="force"):
     """e(b) from the shipped approximant (b: float64 array >= 0, already checked)."""
     b = np.asarray(b, dtype=np.float64)
@@ -171,23 +193,12 @@ def duration(b, end="force"):
         return _piecewise(flat, piece).reshape(b.shape)
     out = np.empty_like(flat)
     out[inside] = _piecewise(flat[inside], piece)
-    if end == "force":
-        out[~inside] = _tail_duration_force(flat[~inside])
-    else:
-        from . import ode
-
-        out[~inside] = ode.solve_checked(flat[~inside], end)["duration"]
+    tail = _tail_duration_force if end == "force" else _tail_duration_geometric
+    out[~inside] = tail(flat[~inside])
     return out.reshape(b.shape)
 
 
 # --- jax.numpy back end ---------------------------------------------------------------
-def jax_range(quantity, end):
-    """Largest b the jax back end evaluates for ``quantity`` ("e" or "duration")."""
-    if quantity == "duration" and end == "geometric":
-        return table()["pieces"]["duration_geometric"]["B"]
-    return np.inf
-
-
 def _log_piece_jnp(b, piece):
     import jax.numpy as jnp
 
@@ -209,9 +220,8 @@ def _log_tail_jnp(b, quantity, end):
 
     if quantity == "e":
         return jnp.log(_tail_e(b, end, jnp))
-    if end == "force":
-        return jnp.log(_tail_duration_force(b, jnp))
-    return jnp.full_like(b, jnp.nan)  # refused by the caller (jax_range)
+    tail = _tail_duration_force if end == "force" else _tail_duration_geometric
+    return jnp.log(tail(b, jnp))
 
 
 def _log_value_jnp(b, quantity, end):
@@ -278,6 +288,5 @@ def restitution_jax(b, end="force"):
 
 
 def duration_jax(b, end="force"):
-    """tau_c(b) in jax.numpy (b: float64 jax array >= 0, and <= 100 for the geometric
-    end: see :func:`jax_range`)."""
+    """tau_c(b) in jax.numpy (b: float64 jax array >= 0; jit/vmap/grad-able)."""
     return _jax_function("duration", end)(b)

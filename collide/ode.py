@@ -138,8 +138,25 @@ def _cond_contact(t, y, args, **kwargs):
     return y[0]
 
 
+class _Bisection(optx.Bisection):
+    """Bisection that stops on the bracket's width alone.
+
+    optimistix's also asks |f| < atol. Near a slow crossing (the force end of large b,
+    or a loose tolerance whose dense output is flat there) that test is never met and
+    the root find ran out of steps: an error where a loose answer was due.
+    """
+
+    def terminate(self, fn, y, args, options, state, tags):
+        del fn, args, options, tags
+        width = jnp.abs(state.lower - state.upper)
+        return width < self.atol + self.rtol * jnp.abs(y), optx.RESULTS.successful
+
+
+_COND = {"vmax": _cond_vmax, "force": _cond_force, "geometric": _cond_contact}
+
+
 def _end_conds(end):
-    return _cond_force if end == "force" else _cond_contact
+    return _COND[end]
 
 
 def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps):
@@ -147,8 +164,8 @@ def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps):
     # Newton step is dominated by rounding and never meets its step-size test.
     # Every condition here falls through zero (flip=True: no sign detection, whose
     # check would fail on lanes of a vmapped batch without an event).
-    root = optx.Bisection(rtol=1e-13, atol=1e-14, flip=True)
-    s_max = _SIGMA_MAX_FORCE if cond in (_cond_force, _cond_vmax) else _SIGMA_MAX
+    root = _Bisection(rtol=1e-13, atol=1e-14, flip=True)
+    s_max = _SIGMA_MAX_FORCE if cond in (_COND["force"], _COND["vmax"]) else _SIGMA_MAX
     return dfx.diffeqsolve(
         dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=args,
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
@@ -161,7 +178,7 @@ def _solve_one(b, end, solver_name, rtol, atol, max_steps):
     solver = SOLVERS[solver_name]()
     b = jnp.asarray(b, dtype=jnp.float64)
     args, state0 = _start(b)
-    s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _cond_vmax, rtol, atol,
+    s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _COND["vmax"], rtol, atol,
                       dfx.SaveAt(t1=True), max_steps)
     mid = _turn(s1)
     s2 = _solve_phase(solver, s1.ts[-1], mid, args, _end_conds(end), rtol, atol,
@@ -289,7 +306,7 @@ def _compiled_trajectory(end, solver_name, rtol, atol, n):
         solver = SOLVERS[solver_name]()
         save = dfx.SaveAt(t1=True, dense=True)
         args, state0 = _start(b)
-        s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _cond_vmax, rtol, atol,
+        s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _COND["vmax"], rtol, atol,
                           save, _MAX_STEPS)
         mid = _turn(s1)
         s2 = _solve_phase(solver, s1.ts[-1], mid, args, _end_conds(end), rtol, atol, save,

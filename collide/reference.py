@@ -228,7 +228,7 @@ def creep(Y, *, digits=30, order=ORDER, max_steps=10**6):
 
     Cost: about Y steps (the creep is stiff: rate 2 Y^2 in S).
     """
-    Yq = Fraction(Y)
+    Yq = _exact(Y) if isinstance(Y, mpmath.mpf) else Fraction(Y)
     check.positive("Y", float(Yq))
     extra = 2.0 * math.log10(float(Yq)) if Yq > 1 else 0.0
     bits = int((digits + extra) * 3.33) + 40

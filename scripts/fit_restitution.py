@@ -188,6 +188,42 @@ def fit_force_duration_tail(cache):
             "max_relative_check_error_316_1e8": float(resid)}
 
 
+#: creep after the force end (geometric end, large b): T(Y) = (8/5) ln Y + D + sum d_k Y^-k
+CREEP_K = 4
+
+
+def fit_creep():
+    """T(Y) of :func:`collide.reference.creep` as (8/5) ln Y + D + sum_{k<=4} d_k Y^-k.
+
+    Fitted at 30 digits on Y in [300, 3e4] (every other point; the others check it).
+    Used for b > 100, where Y_f(b) > 2400. The fit gives d_1 = 2, d_2 = 15/8,
+    d_3 = 75/16 to 1e-9 (not imposed).
+    """
+    from collide.reference import creep
+
+    Ys = np.geomspace(300.0, 3e4, 13)
+    with mpmath.workdps(60):
+        data = {float(Y): creep(float(Y), digits=DIGITS) for Y in Ys}
+        fit, chk = Ys[::2], Ys[1::2]
+
+        def basis(Y):
+            Ym = mpmath.mpf(Y)
+            return [mpmath.mpf(1)] + [Ym ** -k for k in range(1, CREEP_K + 1)]
+
+        A = mpmath.matrix([basis(Y) for Y in fit])
+        y = mpmath.matrix([data[Y][0] - mpmath.mpf(8) / 5 * mpmath.log(Y) for Y in fit])
+        Q, R = mpmath.qr(A)
+        sol = mpmath.lu_solve(R[:A.cols, :A.cols], (Q.T * y)[:A.cols])
+        err = max(abs((mpmath.mpf(8) / 5 * mpmath.log(Y) + sum(c * x for c, x in
+                                                              zip(sol, basis(Y))))
+                      / data[Y][0] - 1) for Y in chk)
+        k_g = max(abs(data[Y][1] / data[Ys[-1]][1] - 1) for Y in Ys)
+    return {"log_coefficient": 1.6, "D": float(sol[0]), "coef": [float(c) for c in sol[1:]],
+            "Y_range_fit": [float(Ys[0]), float(Ys[-1])],
+            "max_relative_check_error": float(err),
+            "exit_speed_relative_spread": float(k_g)}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="coarse pieces, no file written")
@@ -211,6 +247,8 @@ def main(argv=None):
           flush=True)
     out["tails"]["force"] = fit_force_tail(cache)
     out["tails"]["force"]["duration"] = fit_force_duration_tail(cache)
+    out["tails"]["geometric_creep"] = fit_creep()
+    print("creep:", out["tails"]["geometric_creep"], flush=True)
     kg = cache.get(100.0, "geometric").e_geometric * mpmath.mpf(100) ** 5
     kg2 = cache.get(30.0, "geometric").e_geometric * mpmath.mpf(30) ** 5
     out["tails"]["geometric"] = {"K": float(kg), "relative_change_30_100": float(kg2 / kg - 1)}

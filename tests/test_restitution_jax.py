@@ -29,7 +29,7 @@ def _fn(quantity, end):
 DERIVATIVE_CASES = {("e", "force"): (1e-6, 0.0026, 1001.0, 1e6),
                     ("duration", "force"): (3e-3, 30.0, 999.0, 1e8),
                     ("e", "geometric"): (0.1, 8.1),
-                    ("duration", "geometric"): (1e-4, 7.9, 60.0)}
+                    ("duration", "geometric"): (1e-4, 7.9, 60.0, 150.0)}
 
 
 @pytest.mark.parametrize("quantity,end", list(DERIVATIVE_CASES))
@@ -55,8 +55,7 @@ def test_derivative_at_zero(end):
 @pytest.mark.parametrize("quantity", ["e", "duration"])
 @pytest.mark.parametrize("end", ["force", "geometric"])
 def test_jit_vmap_agree_with_numpy(quantity, end):
-    hi = 1e8 if not (quantity == "duration" and end == "geometric") else 100.0
-    b = np.concatenate([[0.0], np.geomspace(1e-9, hi, 60)])
+    b = np.concatenate([[0.0], np.geomspace(1e-9, 1e8, 60)])
     want = _fn(quantity, end)(b)
     got = jax.jit(jax.vmap(_fn(quantity, end)))(jnp.asarray(b))
     assert got.dtype == jnp.float64  # never float32 under jit
@@ -136,8 +135,6 @@ def test_traced_bad_input_raises():
         col.restitution(jnp.asarray(-1.0))  # concrete: validated like NumPy
     with pytest.raises(Exception, match="A is invalid"):
         jax.jit(lambda A: col.restitution_for(1.0, "chute", 0.05, A=A))(-1e-5)
-    with pytest.raises(Exception, match="must be in"):
-        jax.jit(lambda b: col.duration(b, end="geometric"))(1e3)  # beyond the jax range
 
 
 # --- durations for large b ------------------------------------------------------------
@@ -146,6 +143,43 @@ def test_force_duration_against_reference(b):
     want = float(reference(b, digits=30, geometric=False).duration_force)
     assert abs(col.duration(b) / want - 1) <= 1e-10
     assert abs(float(jax.jit(col.duration)(b)) / want - 1) <= 1e-10
+
+
+@pytest.mark.parametrize("b", [300.0, 1000.0])
+def test_geometric_duration_beyond_the_fit(b):
+    # tau_g = tau_f + b T(Y_f) (the universal creep) against the full reference's values
+    # (restitution_reference.json, made by scripts/fit_restitution.py at 30 digits)
+    import json
+
+    from collide.fast import DATA_PATH
+
+    grid = {r["b"]: r for r in json.loads(DATA_PATH.with_name(
+        "restitution_reference.json").read_text())["grid"]}
+    want = float(grid[b]["duration_geometric"])
+    assert abs(col.duration(b, end="geometric") / want - 1) <= 1e-12
+
+
+def test_creep_identity_and_its_series():
+    # the split tau_g = tau_f + b T(Y_f) is exact: check it against one full integration,
+    # and the shipped series T(Y) against a direct integration at a Y it was not fitted at
+    from collide.fast import table
+    from collide.reference import creep
+
+    b = 30.0
+    r = reference(b, digits=30)
+    y_f = b**2 * (0.8 * b * r.e_force) ** 0.5
+    T, V = creep(y_f, digits=30)
+    assert abs((r.duration_force + b * T) / r.duration_geometric - 1) < 1e-15
+    assert abs(-V / b**5 / r.e_geometric - 1) < 1e-13
+    c = table()["tails"]["geometric_creep"]
+    Y = 5000.0
+    series = 1.6 * math.log(Y) + c["D"] + sum(d * Y ** -(k + 1) for k, d in
+                                               enumerate(c["coef"]))
+    assert abs(series / float(creep(Y, digits=30)[0]) - 1) < 1e-13
+    # at b = 1e8 the series is used at Y_f ~ 2.5e13; tau_g / b -> (8/3) ln b + const
+    big = col.duration(np.array([1e7, 1e8]), end="geometric") / np.array([1e7, 1e8])
+    slope = (big[1] - big[0]) / math.log(10.0)
+    assert abs(slope - 8 / 3) < 1e-9
 
 
 def test_issue_examples():
