@@ -4,20 +4,27 @@ Only the combination Y/(1-nu^2) and the density enter the contact laws
 (eqs. 2-3 of Pöschel, Salueña & Schwager 2001), so two materials with the
 same elastic constant Y/(rho(1-nu^2)) and A give the same dynamics.
 Where the dissipative constant A is not known for a material, it is ``None``:
-we never invent it.
+we never invent it. A measured A (:func:`collide.calibrate.fit_restitution`)
+carries its standard error and source; :func:`save_materials` and
+:func:`load_materials` keep such materials in a TOML (or JSON) file.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 
 from . import _generated as gen
 from . import _validate as check
 from ._dims import label, quantity
+from .errors import InputError
 
-__all__ = ["Material", "Pair", "MATERIALS", "material", "pair"]
+__all__ = ["Material", "Pair", "MATERIALS", "material", "pair", "load_materials",
+           "save_materials"]
 
 _PSS = "Pöschel, Salueña & Schwager, Phys. Rev. E 64, 011308 (2001), doi:10.1103/PhysRevE.64.011308"
 _KL = "Kaye & Laby, Tables of Physical and Chemical Constants, 16th ed., Longman (1995), sec. 2.2.2"
@@ -42,6 +49,10 @@ class Material:
         Dissipative constant [s] of eq. (3), >= 0; ``None`` where unknown.
     source : str
         Where the numbers come from.
+    A_stderr : float or None
+        Standard uncertainty of A [s] where A was measured.
+    A_source : str
+        Where A comes from (a paper, or the fit that measured it).
     """
 
     name: str = label()
@@ -50,6 +61,8 @@ class Material:
     rho: float = quantity(L=-3, M=1, material=True)
     A: float | None = quantity(T=1, material=True, default=None)
     source: str = label(default="")
+    A_stderr: float | None = quantity(T=1, material=True, default=None)
+    A_source: str = label(default="")
 
     def __post_init__(self):
         object.__setattr__(self, "Y", check.positive("Y", self.Y))
@@ -57,6 +70,10 @@ class Material:
         object.__setattr__(self, "rho", check.positive("rho", self.rho))
         if self.A is not None:
             object.__setattr__(self, "A", check.nonnegative("A", self.A))
+        if self.A_stderr is not None:
+            if self.A is None:
+                raise InputError(f"A_stderr = {self.A_stderr!r} is invalid: A is None")
+            object.__setattr__(self, "A_stderr", check.nonnegative("A_stderr", self.A_stderr))
 
     @property
     def reduced_modulus(self) -> float:
@@ -143,12 +160,95 @@ _ALIASES = {"pmma": "plexiglass", "acrylic": "plexiglass", "aluminum": "aluminiu
             "teflon": "ptfe", "silica": "quartz", "paper": "chute"}
 
 
-def material(name: str) -> Material:
-    """The material called ``name`` from :data:`MATERIALS` (case-insensitive)."""
+def material(name: str, table: dict | None = None) -> Material:
+    """The material called ``name`` (case-insensitive) from ``table``, then :data:`MATERIALS`.
+
+    ``table`` is an extra ``{name: Material}`` mapping, e.g. from :func:`load_materials`;
+    its entries take precedence.
+    """
     key = str(name).strip().lower()
+    extra = {k.lower(): v for k, v in (table or {}).items()}
+    if key in extra:
+        return extra[key]
     key = _ALIASES.get(key, key)
     if key not in MATERIALS:
-        close = check.closest_names(key, list(MATERIALS) + list(_ALIASES))
-        raise ValueError(f"material = {name!r} is unknown: must be one of {sorted(MATERIALS)}"
+        known = sorted(set(MATERIALS) | set(extra))
+        close = check.closest_names(key, known + list(_ALIASES))
+        raise InputError(f"material = {name!r} is unknown: must be one of {known}"
                          f" (closest: {', '.join(close) or 'none'})")
     return MATERIALS[key]
+
+
+_FIELDS = ("Y", "nu", "rho", "A", "A_stderr", "source", "A_source")
+
+
+def load_materials(path) -> dict[str, Material]:
+    """Materials from a TOML or JSON file written by :func:`save_materials`.
+
+    One table per material: ``[name]`` with ``Y`` [Pa], ``nu``, ``rho`` [kg/m^3] and
+    optionally ``A`` [s], ``A_stderr`` [s], ``source``, ``A_source``. A ``.json`` file
+    holds the same as ``{name: {...}}``.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"materials = {str(path)!r} is invalid: cannot be read "
+                         f"({exc.strerror})") from None
+    try:
+        data = json.loads(raw) if path.suffix.lower() == ".json" else tomllib.loads(raw.decode())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise InputError(f"materials = {str(path)!r} is invalid: {exc}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"materials = {str(path)!r} is invalid: must map names to tables")
+    out = {}
+    for name, entry in data.items():
+        if not isinstance(entry, dict):
+            raise InputError(f"material {name!r} in {path.name} is invalid: must be a table")
+        unknown = set(entry) - set(_FIELDS)
+        missing = {"Y", "nu", "rho"} - set(entry)
+        if unknown or missing:
+            raise InputError(f"material {name!r} in {path.name} is invalid: "
+                             + (f"unknown keys {sorted(unknown)}" if unknown else
+                                f"missing keys {sorted(missing)}")
+                             + f" (keys: {', '.join(_FIELDS)})")
+        out[name] = Material(name=name, **entry)
+    return out
+
+
+def _toml_value(v):
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)  # a TOML basic string
+    return repr(float(v))
+
+
+def save_materials(path, materials, *, merge: bool = True) -> Path:
+    """Write materials (a Material, an iterable of them, or a dict) to TOML or JSON.
+
+    The TOML is flat (one table per material, numbers and strings only), so the
+    few lines of writing here suffice; :func:`load_materials` reads it with
+    ``tomllib``. With ``merge`` an existing file's other materials are kept.
+    The file is replaced atomically.
+    """
+    path = Path(path)
+    if isinstance(materials, Material):
+        materials = [materials]
+    elif isinstance(materials, dict):
+        materials = list(materials.values())
+    table = load_materials(path) if merge and path.exists() else {}
+    for m in materials:
+        table[m.name] = m
+    rows = {name: {k: getattr(m, k) for k in _FIELDS if getattr(m, k) not in (None, "")}
+            for name, m in table.items()}
+    if path.suffix.lower() == ".json":
+        text = json.dumps(rows, indent=2, ensure_ascii=False) + "\n"
+    else:
+        parts = ["# collide materials (collide.materials.save_materials); SI units"]
+        for name, row in rows.items():
+            parts.append(f"\n[{json.dumps(name, ensure_ascii=False)}]")
+            parts += [f"{k} = {_toml_value(v)}" for k, v in row.items()]
+        text = "\n".join(parts) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
