@@ -54,7 +54,7 @@ from .errors import InputError
 from .materials import Material, material as _material_by_name
 
 __all__ = ["fit_restitution", "FitResult", "read_csv", "example_data", "ValidityWarning",
-           "model_restitution", "yield_speed", "PARAMETERS", "EXAMPLES"]
+           "model_restitution", "yield_speed", "plot_fit", "PARAMETERS", "EXAMPLES"]
 
 PARAMETERS = ("A", "Y", "e0")
 #: shipped real data sets (collide/data/<name>.csv)
@@ -799,3 +799,47 @@ def _validity(setup, est, se, b, g, m1, m2, yield_stress, radius_1, radius_2, wa
 
 
 del dataclasses
+
+
+def plot_fit(result: FitResult, path, *, title: str | None = None):
+    """Figure of a fit: data with error bars, the fitted curve and its 95 % band, and the
+    residuals against speed. Written to ``path`` (PNG/PDF by extension)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(6.0, 5.2), sharex=True,
+                                  gridspec_kw={"height_ratios": [3, 1.4]})
+    c = result.curve
+    label = "fit" + (" e0 * e_visco (empirical)" if result.extension else " (viscoelastic)")
+    ax.fill_between(c["speed"], c["low"], c["high"], color="C0", alpha=0.25, lw=0,
+                    label="95 % band")
+    ax.plot(c["speed"], c["e"], color="C0", label=label)
+    sig_label = "sigma estimated" if result.sigma_estimated else "sigma given"
+    ax.errorbar(result.speeds, result.e, yerr=result.sigma, fmt="o", color="k", ms=4,
+                capsize=2, label=f"data ({sig_label})")
+    lo, hi = result.A_interval
+    txt = (f"A = {result.A:.4g} s  [{lo:.4g}, {hi:.4g}]\n"
+           f"chi2/dof = {result.chi2_dof:.3g}, rms = {result.rms:.2g}\n"
+           f"Spearman p = {result.trend['spearman_p']:.2g}, runs p = {result.trend['runs_p']:.2g}")
+    if "e0" in result.estimate:
+        txt += f"\ne0 = {result.estimate['e0']:.4f} +- {result.stderr['e0']:.4f}"
+    ax.text(0.02, 0.03, txt, transform=ax.transAxes, fontsize=8, va="bottom")
+    ax.set_ylabel("restitution e")
+    ax.legend(fontsize=8, loc="upper right")
+    if title:
+        ax.set_title(title, fontsize=9)
+    axr.axhline(0, color="C0", lw=1)
+    axr.errorbar(result.speeds, result.residuals, yerr=result.sigma, fmt="o", color="k", ms=4,
+                 capsize=2)
+    axr.set_xscale("log")
+    axr.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    axr.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    axr.set_xlabel("impact speed [m/s]")
+    axr.set_ylabel("e - fit")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return Path(path)

@@ -17,7 +17,7 @@ import numpy as np
 __all__ = ["main", "print_json"]
 
 #: subcommand modules, in the order ``collide --help`` lists them
-_COMMANDS = ["materials", "scale", "restitution", "chute", "export", "reproduce"]
+_COMMANDS = ["materials", "scale", "restitution", "chute", "export", "reproduce", "fit", "design"]
 
 
 def _default(obj):
