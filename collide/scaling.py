@@ -126,38 +126,109 @@ class System:
 
 @dataclass(frozen=True)
 class Analogue:
-    """A real material ranked as a stand-in for the scaled one."""
+    """A real material ranked as a stand-in for the scaled one.
+
+    The dissipation of a collision is set by b (eq. 6). For one-material contacts
+    b is proportional to A (Y/(rho(1-nu^2)))^(2/5) at fixed geometry and speed, so
+    the candidate's b over the required b is
+    ``(1 + A_relative_mismatch) * (1 + relative_mismatch)^(2/5)``, the same at every
+    speed; the error it makes in e(v) depends on the speed.
+    """
 
     name: str
     elastic_constant: float  #: Y/(rho(1-nu^2)) of the candidate [m^2/s^2]
-    relative_mismatch: float  #: candidate / required - 1
+    relative_mismatch: float  #: candidate / required elastic constant - 1
     required_A: float | None  #: sqrt(alpha) A of the original [s], None if unknown
-    b_relative_change: float  #: b(candidate)/b(required) - 1 with A as required
+    b_relative_change: float  #: b(candidate)/b(required) - 1 from the elastic mismatch alone
     material: Material
+    candidate_A: float | None = None  #: the candidate's own A [s], None if unknown
+    A_relative_mismatch: float | None = None  #: candidate A / required A - 1
+    b_mismatch: float | None = None  #: b(candidate)/b(required) - 1, both constants
+    lab_speeds: tuple | None = None  #: lab impact speeds sqrt(alpha) g [m/s]
+    e_required: tuple | None = None  #: e(v) the lab must show (= the original's)
+    e_error: tuple | None = None  #: e(candidate) - e(required) at lab_speeds
+    ranked_by: str = "elastic constant"  #: "b" when both A are known
+
+    @property
+    def max_e_error(self) -> float | None:
+        """max |e(candidate) - e(required)| over the speed range, None if not computed."""
+        return None if self.e_error is None else float(max(abs(x) for x in self.e_error))
 
 
-def find_analogue(material: Material, alpha: float, candidates=None) -> list[Analogue]:
-    """Rank real materials by how well they meet (Y/(rho(1-nu^2)))' = alpha Y/(rho(1-nu^2)).
+def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, speeds=None,
+                  radius=None, end="force") -> list[Analogue]:
+    """Rank real materials as the faithfully scaled lab material of ``material``.
 
-    The ranking is by |log(E_candidate / E_required)|. b depends on the
-    material through A E^(2/5) (eq. 8), so with the required A the mismatch
-    changes b by (E_candidate/E_required)^(2/5) - 1.
+    The scaled system needs (Y/(rho(1-nu^2)))' = alpha Y/(rho(1-nu^2)) and A' = sqrt(alpha) A
+    (Table II), i.e. the same b (eq. 6) at the scaled speeds. When the original's A
+    is known (``material.A`` or ``A`` [s]) and a candidate's A is known, candidates are
+    ranked by |ln(b_candidate / b_required)| (both constants); candidates without A
+    follow, ranked by |ln(E_candidate / E_required)| for E = Y/(rho(1-nu^2)) (then
+    b changes by (E_c/E_r)^(2/5) - 1 at the required A). Without the original's A the
+    ranking is by the elastic constant alone.
+
+    Parameters
+    ----------
+    material : Material
+        The original system's material.
+    alpha : float
+        Length scale factor, > 0.
+    candidates : iterable or dict of Material, optional
+        Default: :data:`collide.materials.MATERIALS` without the paper's model "chute".
+    A : float, optional
+        The original's A [s] if ``material.A`` is None or to override it.
+    speeds : array_like, optional
+        Impact speeds of the original experiment [m/s]; with ``radius`` [m] (the
+        original's particle radius) the error in e at the lab speeds sqrt(alpha) g is
+        reported for each candidate.
+    end : {"force", "geometric"}
     """
     alpha = check.positive("alpha", alpha)
+    if A is not None:
+        material = material.replace(A=check.nonnegative("A", A), A_stderr=None)
     # the paper's chute material is a model, not a material one can buy
     candidates = [m for m in MATERIALS.values() if m.name != "chute"] if candidates is None else (
-        candidates.values() if isinstance(candidates, dict) else candidates)
+        list(candidates.values()) if isinstance(candidates, dict) else list(candidates))
     target = scale(material, alpha)
     required = target.elastic_constant
     b_power = float(symbolic.b_expr.as_powers_dict()[symbolic.kappa])  # b ∝ (kappa/m)^(2/5) ∝ E^(2/5)
+    lab_g = lab_r = None
+    if speeds is not None and radius is not None:
+        g = check.positive("speeds", np.atleast_1d(np.asarray(speeds, dtype=np.float64)))
+        lab_g = g * scale_factor((1, -1, 0), alpha)
+        lab_r = check.positive("radius", radius) * alpha
+    e_req = None
+    if lab_g is not None and target.A is not None:
+        from .collision import restitution_for
+
+        e_req = restitution_for(lab_g, target, lab_r, end=end)
     out = []
     for cand in candidates:
         ratio = cand.elastic_constant / required
+        kw = {}
+        if target.A is not None and cand.A is not None and target.A > 0:
+            a_ratio = cand.A / target.A
+            kw = dict(candidate_A=cand.A, A_relative_mismatch=a_ratio - 1.0,
+                      b_mismatch=a_ratio * ratio**b_power - 1.0, ranked_by="b")
+            if e_req is not None:
+                from .collision import restitution_for
+
+                e_c = restitution_for(lab_g, cand, lab_r, end=end)
+                kw.update(lab_speeds=tuple(lab_g.tolist()), e_required=tuple(e_req.tolist()),
+                          e_error=tuple((e_c - e_req).tolist()))
+        elif cand.A is not None:
+            kw = dict(candidate_A=cand.A)
         out.append(Analogue(
             name=cand.name, elastic_constant=cand.elastic_constant,
             relative_mismatch=ratio - 1.0, required_A=target.A,
-            b_relative_change=ratio**b_power - 1.0, material=cand))
-    out.sort(key=lambda a: abs(math.log1p(a.relative_mismatch)))
+            b_relative_change=ratio**b_power - 1.0, material=cand, **kw))
+
+    def key(a):
+        if a.b_mismatch is not None:
+            return (0, abs(math.log1p(a.b_mismatch)) if a.b_mismatch > -1 else math.inf)
+        return (1, abs(math.log1p(a.relative_mismatch)))
+
+    out.sort(key=key)
     return out
 
 
