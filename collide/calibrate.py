@@ -149,12 +149,13 @@ def _check_data(g, e, sigma, where=lambda i: ""):
         bad = np.flatnonzero(~(ok & np.isfinite(arr)))
         if bad.size:
             i = int(bad[0])
-            raise InputError(f"{name}[{i}] = {arr[i]!r} is invalid: must be {valid}{where(i)}")
+            raise InputError(f"{name}[{i}] = {float(arr[i])!r} is invalid: must be {valid}"
+                             f"{where(i)}")
     if sigma is not None:
         bad = np.flatnonzero(~((sigma > 0) & np.isfinite(sigma)))
         if bad.size:
             i = int(bad[0])
-            raise InputError(f"sigma[{i}] = {sigma[i]!r} is invalid: must be finite and > 0"
+            raise InputError(f"sigma[{i}] = {float(sigma[i])!r} is invalid: must be finite and > 0"
                              f"{where(i)}")
 
 
@@ -525,7 +526,7 @@ def fit_restitution(speeds, e, sigma=None, *, material_1, radius_1, material_2=N
     m2 = _as_material(material_2, "material_2") or m1
     if m1 is None:
         raise InputError("material_1 = None is invalid: must be a collide.Material or a name")
-    g = check.positive("speeds", np.atleast_1d(np.asarray(speeds, dtype=np.float64)))
+    g = check.finite("speeds", np.atleast_1d(np.asarray(speeds, dtype=np.float64)))
     y = check.finite("e", np.atleast_1d(np.asarray(e, dtype=np.float64)))
     if g.shape != y.shape or g.ndim != 1:
         raise InputError(f"e has shape {y.shape}, speeds {g.shape}: must be equal and 1-D")
