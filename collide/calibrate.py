@@ -14,7 +14,7 @@ minimises
           {\\sigma_i}\\right)^2,\\qquad \\theta = (\\ln A,\\ [\\ln Y],\\ [e_0]),
 
 with ``scipy.optimize.least_squares`` from the best point of a scan in b, the
-Jacobian by JAX. Standard errors come from the Jacobian (Gauss-Newton covariance
+Jacobian by JAX (:func:`collide.fast.restitution_jax`). Standard errors come from the Jacobian (Gauss-Newton covariance
 (J^T J)^{-1}, times s^2 when sigma is estimated from the residuals); the 95 %
 intervals from the profile likelihood: Delta chi^2 = chi^2_{1, 0.95} = 3.84 when
 sigma is given, and Delta RSS / s^2 = F_{1, n-p, 0.95} when sigma is estimated.
@@ -40,7 +40,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
-from functools import lru_cache, partial
+from functools import partial
 from pathlib import Path
 
 import jax
@@ -160,43 +160,12 @@ def _check_data(g, e, sigma, where=lambda i: ""):
 
 
 # --- model ---------------------------------------------------------------------------
-def _host(fn, end):
-    def call(b):
-        b = np.asarray(b, dtype=np.float64)
-        return np.asarray(fn(b.reshape(-1), end), dtype=np.float64).reshape(b.shape)
-    return call
-
-
-@lru_cache(maxsize=None)
 def _jax_of_b(quantity: str, end: str):
-    """e(b) or tau_c(b) as a JAX function of b (with a JVP), from collide.fast.
-
-    Derivative: a central difference in ln b of the shipped approximant (step 1e-5:
-    truncation ~1e-10, rounding ~1e-11 relative), used only for the Jacobian.
-    """
+    """e(b) or tau_c(b) as a JAX function of b (jit/grad-able): :mod:`collide.fast`'s
+    jax.numpy back end, from the same shipped table as the NumPy one."""
     from . import fast
 
-    f_host = _host(getattr(fast, "restitution" if quantity == "e" else "duration"), end)
-
-    def d_host(b):
-        b = np.asarray(b, dtype=np.float64)
-        h = 1e-5
-        return (f_host(b * math.exp(h)) - f_host(b * math.exp(-h))) / (2 * h) / b
-
-    def cb(fn, b):
-        return jax.pure_callback(fn, jax.ShapeDtypeStruct(jnp.shape(b), jnp.float64), b,
-                                 vmap_method="broadcast_all")
-
-    @jax.custom_jvp
-    def f(b):
-        return cb(f_host, b)
-
-    @f.defjvp
-    def f_jvp(primals, tangents):
-        (b,), (db,) = primals, tangents
-        return f(b), cb(d_host, b) * db
-
-    return f
+    return partial(fast.restitution_jax if quantity == "e" else fast.duration_jax, end=end)
 
 
 @dataclass(frozen=True)
