@@ -322,3 +322,28 @@ def test_result_is_frozen():
         res.estimate = {}
     with pytest.raises(ValueError):
         res.residuals[0] = 1.0
+
+
+def test_calibration_example_quick(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "paper_figures" / "calibration_example.py"
+    spec = importlib.util.spec_from_file_location("calibration_example", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = mod.main(out_dir=tmp_path, quick=True)
+    for ext in ("png", "pdf", "json", "md"):
+        assert (tmp_path / f"calibration_example.{ext}").stat().st_size > 0
+    doc = json.loads((tmp_path / "calibration_example.json").read_text())
+    assert {"parameters", "provenance", "data"} <= set(doc)
+    pure, ext = d["gugan"]["viscoelastic"], d["gugan"]["with_e0"]
+    assert pure["misfit"] and not ext["misfit"] and ext["extension"]
+    assert ext["rms"] < pure["rms"] / 3
+    # A scales as Y^(-2/5) at fixed data (b depends on A Y^(2/5) only)
+    a = d["gugan"]["A_with_e0_at_assumed_Y"]
+    assert a["4e+09"] / a["1e+09"] == pytest.approx(4 ** -0.4, rel=1e-6)
+    if "lammps" in d:
+        assert abs(d["lammps"]["relative_error"]) < 2e-5
+        g, e, _ = read_csv(d["lammps"]["csv"])
+        assert g.size == 6
