@@ -172,7 +172,7 @@ def material(name: str, table: dict | None = None) -> Material:
         return extra[key]
     key = _ALIASES.get(key, key)
     if key not in MATERIALS:
-        known = sorted(set(MATERIALS) | set(extra))
+        known = sorted(set(MATERIALS) | {m.name for m in (table or {}).values()})
         close = check.closest_names(key, known + list(_ALIASES))
         raise InputError(f"material = {name!r} is unknown: must be one of {known}"
                          f" (closest: {', '.join(close) or 'none'})")

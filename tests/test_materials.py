@@ -80,3 +80,51 @@ def test_pair_wall_limit_and_mixed_materials():
 
 def test_public_names():
     assert collide.material is material and collide.MATERIALS is MATERIALS
+
+
+def test_A_with_uncertainty_and_source():
+    m = material("glass").replace(A=1e-6, A_stderr=2e-8, A_source="a fit")
+    assert m.A_stderr == 2e-8 and m.A_source == "a fit"
+    with pytest.raises(ValueError, match="^A_stderr = "):
+        material("glass").replace(A_stderr=1e-8)  # no A
+    with pytest.raises(ValueError, match="^A_stderr = "):
+        material("glass").replace(A=1e-6, A_stderr=-1.0)
+
+
+def test_load_materials_errors(tmp_path):
+    from collide.materials import load_materials
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[x]\nY = 1e9\nnu = 0.3\n')
+    with pytest.raises(ValueError, match="missing keys \\['rho'\\]"):
+        load_materials(bad)
+    bad.write_text('[x]\nY = 1e9\nnu = 0.3\nrho = 1000.0\ncolour = "red"\n')
+    with pytest.raises(ValueError, match="unknown keys \\['colour'\\]"):
+        load_materials(bad)
+    bad.write_text('[x]\nY = -1e9\nnu = 0.3\nrho = 1000.0\n')
+    with pytest.raises(ValueError, match="^Y = "):
+        load_materials(bad)
+    bad.write_text('[x\nY = ')
+    with pytest.raises(ValueError, match="bad.toml"):
+        load_materials(bad)
+    with pytest.raises(ValueError, match="cannot be read"):
+        load_materials(tmp_path / "missing.toml")
+
+
+def test_lookup_in_an_extra_table():
+    mine = {"My Glass": material("glass").replace(name="My Glass", A=1e-6)}
+    assert material("my glass", mine).A == 1e-6
+    assert material("steel", mine) is material("steel")
+    with pytest.raises(ValueError, match="My Glass"):
+        material("nope", mine)
+
+
+def test_fitted_material_drives_the_dem_contact():
+    """A Material with A is all the DEM needs: its b equals the restitution library's."""
+    from collide.collision import damping_parameter
+
+    m = material("glass").replace(name="fitted", A=1e-6, A_stderr=1e-8)
+    p = pair(m, 0.01)
+    assert p.A == 1e-6
+    assert damping_parameter(1.0, m, 0.01) == pytest.approx(
+        damping_parameter(1.0, material("glass"), 0.01, A=1e-6), rel=1e-15)

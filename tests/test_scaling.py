@@ -1,3 +1,4 @@
+import json
 import math
 
 import numpy as np
@@ -101,3 +102,80 @@ def test_bad_system(kw):
 def test_public_names():
     assert collide.scale is scale and collide.naive_scale is naive_scale
     assert collide.find_analogue is find_analogue
+
+
+# --- analogues on both constants (issue 10) ------------------------------------------
+def _fitted_candidates(alpha):
+    chute = material("chute")
+    perfect = scale(chute, alpha).replace(name="perfect")
+    return chute, {
+        "perfect": perfect,
+        "soft-A": perfect.replace(name="soft-A", A=perfect.A * 1.3),  # A off, E exact
+        "stiff": perfect.replace(name="stiff", Y=perfect.Y * 2.0),  # E off, A exact
+        "both": perfect.replace(name="both", Y=perfect.Y * 2.0, A=perfect.A / 2 ** 0.4),
+        "no-A": material("nylon"),
+    }
+
+
+def test_find_analogue_ranks_by_b_with_both_constants():
+    alpha = 0.25
+    chute, cands = _fitted_candidates(alpha)
+    g, R = np.array([0.5, 1.0, 2.0]), 0.05
+    ranking = find_analogue(chute, alpha, cands, speeds=g, radius=R)
+    names = [a.name for a in ranking]
+    # "both" compensates a stiffer material with a smaller A: the same b as "perfect"
+    assert set(names[:2]) == {"perfect", "both"}
+    assert names[-1] == "nylon" and ranking[-1].b_mismatch is None
+    by = {a.name: a for a in ranking}
+    assert by["perfect"].b_mismatch == pytest.approx(0.0, abs=1e-14)
+    assert by["both"].b_mismatch == pytest.approx(0.0, abs=1e-12)
+    assert by["both"].relative_mismatch == pytest.approx(1.0)  # E off by 2 ...
+    assert by["both"].A_relative_mismatch == pytest.approx(2 ** -0.4 - 1)  # ... A compensates
+    assert by["soft-A"].b_mismatch == pytest.approx(0.3)
+    assert by["stiff"].b_mismatch == pytest.approx(2 ** 0.4 - 1)
+    # b mismatch and e error against an independent computation at the lab geometry
+    lab_g, lab_R = g * math.sqrt(alpha), R * alpha
+    for name in ("soft-A", "stiff"):
+        c = cands[name]
+        b_c = collide.damping_parameter(lab_g, c, lab_R)
+        b_orig = collide.damping_parameter(g, chute, R)
+        np.testing.assert_allclose(b_c / b_orig - 1, by[name].b_mismatch, rtol=1e-12)
+        de = collide.restitution(b_c) - collide.restitution(b_orig)
+        np.testing.assert_allclose(by[name].e_error, de, atol=1e-14)
+        assert by[name].max_e_error == pytest.approx(np.max(np.abs(de)))
+    assert by["perfect"].max_e_error < 1e-14
+    assert by["soft-A"].ranked_by == "b" and by["nylon"].ranked_by == "elastic constant"
+
+
+def test_find_analogue_with_given_A_and_without_speeds():
+    steel = material("steel")
+    cand = scale(steel.replace(A=1e-6), 0.1).replace(name="lab", A=2 * math.sqrt(0.1) * 1e-6)
+    r = find_analogue(steel, 0.1, [cand, material("nylon")], A=1e-6)
+    assert r[0].name == "lab" and r[0].b_mismatch == pytest.approx(1.0)
+    assert r[0].e_error is None and r[0].required_A == pytest.approx(math.sqrt(0.1) * 1e-6)
+
+
+def test_collide_design_cli(tmp_path, capsys):
+    from collide.cli import main
+    from collide.materials import save_materials
+
+    alpha = 0.25
+    chute, cands = _fitted_candidates(alpha)
+    f = save_materials(tmp_path / "m.toml", [cands["soft-A"], cands["stiff"]])
+    rc = main(["design", "--material", "chute", "--alpha", str(alpha), "--speeds", "0.5", "2",
+               "--radius", "0.05", "--materials", str(f), "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert d["required_A"] == pytest.approx(1e-5)
+    assert d["required_elastic_constant"] == pytest.approx(alpha * chute.elastic_constant)
+    first = d["candidates"][0]
+    # |ln 1.3| < |ln 2^(2/5)|: the candidate with A 30 % off beats the one with E 100 % off
+    assert first["name"] == "soft-A" and first["b_mismatch"] == pytest.approx(0.3)
+    assert d["candidates"][1]["name"] == "stiff"
+    assert d["candidates"][1]["b_mismatch"] == pytest.approx(2 ** 0.4 - 1)
+    assert len(first["e_error"]) == 5  # the range 0.5-2 m/s sampled at 5 speeds
+    rc = main(["design", "--material", "steel", "--alpha", "0.1", "--speeds", "0.1", "1"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "A = unknown" in out and "nylon" in out
+    rc = main(["design", "--material", "steel", "--alpha", "-1"])
+    assert rc == 2 and "alpha = -1.0" in capsys.readouterr().err
