@@ -11,20 +11,25 @@ def register(sub):
     p.add_argument("--alpha", type=float, required=True, help="length scale factor alpha > 0")
     p.add_argument("--time", type=float, default=None, help="an observation time t [s]")
     p.add_argument("--top", type=int, default=5, help="how many analogues to print")
+    p.add_argument("--materials", default=None,
+                   help="extra materials file (TOML/JSON, e.g. from `collide fit`)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
 
 def run(args):
     from .. import _validate as check
-    from ..materials import material
+    from ..materials import MATERIALS, load_materials, material
     from ..scaling import find_analogue, scale, scale_factor
 
-    mat = material(args.material)
+    extra = load_materials(args.materials) if args.materials else {}
+    mat = material(args.material, extra)
     alpha = check.positive("alpha", args.alpha)
     target = scale(mat, alpha)
     time_factor = scale_factor((0, 1, 0), alpha)
-    analogues = find_analogue(mat, alpha)
+    cands = None if not extra else [m for m in {**MATERIALS, **extra}.values()
+                                    if m.name not in ("chute", mat.name)]
+    analogues = find_analogue(mat, alpha, cands)
     out = {
         "material": mat.name, "alpha": alpha,
         "elastic_constant": mat.elastic_constant,
@@ -34,7 +39,9 @@ def run(args):
         "time_factor": time_factor,
         "analogues": [{"name": a.name, "elastic_constant": a.elastic_constant,
                        "relative_mismatch": a.relative_mismatch,
-                       "required_A": a.required_A, "b_relative_change": a.b_relative_change}
+                       "required_A": a.required_A, "b_relative_change": a.b_relative_change,
+                       "A": a.candidate_A, "A_mismatch": a.A_relative_mismatch,
+                       "b_mismatch": a.b_mismatch}
                       for a in analogues],
     }
     if args.time is not None:
@@ -54,5 +61,6 @@ def run(args):
     print("best real analogues (mismatch in elastic constant; its effect on b at the required A):")
     for a in analogues[: args.top]:
         print(f"  {a.name:<14} {a.elastic_constant:.3e} m^2/s^2  mismatch {a.relative_mismatch:+.1%}"
-              f"  b {a.b_relative_change:+.2%}")
+              + (f"  b {a.b_relative_change:+.2%}" if a.b_mismatch is None else
+                 f"  A {a.A_relative_mismatch:+.1%}  b {a.b_mismatch:+.2%} (both constants)"))
     return 0
