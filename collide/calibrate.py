@@ -232,6 +232,7 @@ def _jacobian_jit(setup, theta, data):
 
 def _jacobian(setup, theta, data):
     """d residuals / d theta by JAX (n_obs, p)."""
+    data = tuple(None if d is None else jnp.asarray(d) for d in data)
     return np.asarray(_jacobian_jit(setup, jnp.asarray(theta), data))
 
 
@@ -667,6 +668,14 @@ def _profile(setup, theta, se, k, chi2_min, thresh, data):
             th = np.empty(p)
             th[k], th[others] = t, x
             return th
+
+        if [setup.names[j] for j in others] == ["e0"] and data[3] is None:
+            # e0 enters linearly: its best value at this t in closed form
+            g, y, w = data[0], data[1], data[2]
+            th = full(np.ones(1))
+            f = setup.e(th, g)
+            e0 = float(np.sum(w**2 * y * f) / np.sum(w**2 * f**2))
+            return float(np.sum((w * (y - e0 * f)) ** 2))
 
         res = optimize.least_squares(
             lambda x: setup.residuals(full(x), data), state["x"],
