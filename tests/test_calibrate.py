@@ -237,6 +237,8 @@ def test_unsorted_and_repeated_speeds_are_fine():
     ("impact_speed,restitution\n1,0.9\n2,1.5\n", r"restitution\[1\] = 1.5 .*line 3"),
     ("impact_speed,restitution\n1,0.9,3\n", "has 3 cells"),
     ("impact_speed,restitution\n", "no data rows"),
+    ("impact_speed,restitution,sigma\n1,0.9,0.01\n2,0.8,0\n", r"sigma\[1\] = 0.0 .*line 3"),
+    ("impact_speed,restitution\n1,0.9\n2,inf\n", "must be finite"),
 ])
 def test_read_csv_errors(tmp_path, text, match):
     p = tmp_path / "d.csv"
@@ -347,3 +349,29 @@ def test_calibration_example_quick(tmp_path):
         assert abs(d["lammps"]["relative_error"]) < 2e-5
         g, e, _ = read_csv(d["lammps"]["csv"])
         assert g.size == 6
+
+
+def test_geometric_end_round_trip():
+    e = model_restitution(G, A_TRUE, material_1=GLASS, radius_1=R, end="geometric")
+    np.testing.assert_allclose(e, restitution_for(G, GLASS, R, A=A_TRUE, end="geometric"),
+                               rtol=1e-14)
+    res = fit_restitution(G, e, material_1=GLASS, radius_1=R, end="geometric")
+    assert res.A == pytest.approx(A_TRUE, rel=1e-8) and res.end == "geometric"
+    # the force-end model on geometric-end data is a different A, and a detectable misfit
+    other = fit_restitution(G, e, 1e-6, material_1=GLASS, radius_1=R)
+    assert abs(other.A / A_TRUE - 1) > 1e-3 and other.misfit
+
+
+def test_cli_fit_A_and_Y_from_a_duration_column(tmp_path, capsys):
+    true = GLASS.replace(Y=1.5 * GLASS.Y)
+    c = collision_for(G, true, R, A=A_TRUE)
+    p = tmp_path / "with_tau.csv"
+    rows = "\n".join(f"{g!r},{e!r},{t!r}" for g, e, t in
+                     zip(G.tolist(), c["e"].tolist(), c["duration_s"].tolist()))
+    p.write_text("# synthetic\nimpact_speed,restitution,duration\n" + rows + "\n")
+    rc = main(["fit", str(p), "--radius", str(R), "--material", "glass", "--fit", "A,Y",
+               "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert d["Y"] == pytest.approx(true.Y, rel=1e-6) and d["A"] == pytest.approx(A_TRUE, rel=1e-6)
+    assert {"Y_stderr", "correlation"} <= set(d)

@@ -106,7 +106,7 @@ def run(args):
 
 
 def _fmt_interval(iv):
-    return f"[{iv[0]:.5g}, {iv[1]:.5g}]"
+    return f"[{iv[0]:.6g}, {iv[1]:.6g}]"
 
 
 def _print(res, out, m1):
