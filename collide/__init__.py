@@ -33,7 +33,7 @@ def __getattr__(name):
     if name in _LAZY:
         module = importlib.import_module(f".{_LAZY[name]}", __name__)
         return getattr(module, name)
-    if name in ("dem", "export", "collision", "contact"):
+    if name in ("dem", "export", "collision", "contact", "calibrate"):
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'collide' has no attribute {name!r}")
 
