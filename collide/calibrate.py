@@ -13,9 +13,10 @@ minimises
 .. math:: \\chi^2(\\theta) = \\sum_i \\left(\\frac{e_i - e_{\\rm model}(g_i;\\theta)}
           {\\sigma_i}\\right)^2,\\qquad \\theta = (\\ln A,\\ [\\ln Y],\\ [e_0]),
 
-with ``scipy.optimize.least_squares`` from the best point of a scan in b, the
-Jacobian by JAX (:func:`collide.fast.restitution_jax`). Standard errors come from the Jacobian (Gauss-Newton covariance
-(J^T J)^{-1}, times s^2 when sigma is estimated from the residuals); the 95 %
+with ``scipy.optimize.least_squares`` (Levenberg-Marquardt) from the best point of a
+scan in b. Standard errors come from the Jacobian by JAX (through
+:func:`collide.fast.restitution_jax`; Gauss-Newton covariance (J^T J)^{-1} of the
+whitened residuals, i.e. times s^2 when sigma is estimated from the residuals); the 95 %
 intervals from the profile likelihood: Delta chi^2 = chi^2_{1, 0.95} = 3.84 when
 sigma is given, and Delta RSS / s^2 = F_{1, n-p, 0.95} when sigma is estimated.
 
@@ -225,15 +226,33 @@ def _fast(quantity, b, end):
     return fn(b.reshape(-1), end).reshape(b.shape)
 
 
-@partial(jax.jit, static_argnums=(0,))
-def _jacobian_jit(setup, theta, data):
+@partial(jax.jit, static_argnums=(0, 1, 2))
+def _jacobian_jit(names, end, same, consts, theta, data):
+    # the floats of the setup are traced: one compilation per (names, end, shapes)
+    Y1, nu1, Y2, nu2, r_eff, m_eff = (consts[k] for k in range(6))
+    setup = _Setup(names=names, end=end, Y1=Y1, nu1=nu1, Y2=Y2, nu2=nu2, same=same,
+                   r_eff=r_eff, m_eff=m_eff)
     return jax.jacfwd(lambda t: setup.residuals(t, data, jnp))(theta)
+
+
+def _central_jacobian(fun, t, h=1e-6):
+    """Central differences (relative error ~1e-10): the search direction of the optimiser.
+    The covariance uses the exact JAX Jacobian (:func:`_jacobian`)."""
+    t = np.asarray(t, dtype=np.float64)
+    cols = []
+    for k in range(t.size):
+        d = np.zeros_like(t)
+        d[k] = h * max(1.0, abs(t[k]))
+        cols.append((fun(t + d) - fun(t - d)) / (2 * d[k]))
+    return np.stack(cols, axis=1)
 
 
 def _jacobian(setup, theta, data):
     """d residuals / d theta by JAX (n_obs, p)."""
     data = tuple(None if d is None else jnp.asarray(d) for d in data)
-    return np.asarray(_jacobian_jit(setup, jnp.asarray(theta), data))
+    consts = jnp.asarray([setup.Y1, setup.nu1, setup.Y2, setup.nu2, setup.r_eff, setup.m_eff])
+    return np.asarray(_jacobian_jit(setup.names, setup.end, setup.same, consts,
+                                    jnp.asarray(theta), data))
 
 
 def _geometry(material_1, radius_1, material_2, radius_2, wall):
@@ -407,7 +426,8 @@ class FitResult:
         return base.replace(**changes)
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (keys A, A_stderr, A_interval, chi2_dof, n_points, ...)."""
+        """JSON-ready summary (keys A, A_stderr, A_interval, chi2_dof, n_points, ...);
+        an unbounded interval side is None."""
         out = {"parameters": list(self.parameters), "n_points": self.n_points, "end": self.end}
         for k in self.parameters:
             out[k] = self.estimate[k]
@@ -428,7 +448,20 @@ class FitResult:
                    geometry=self.geometry,
                    data={"impact_speed": self.speeds.tolist(), "restitution": self.e.tolist(),
                          "model": self.model.tolist(), "residual": self.residuals.tolist()})
-        return out
+        return _finite_or_none(out)
+
+
+def _finite_or_none(obj):
+    """inf/nan -> None (an unbounded profile side), so that the JSON is strict."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_none(v) for v in obj]
+    if isinstance(obj, np.floating):
+        return _finite_or_none(float(obj))
+    return obj
 
 
 # --- fit -----------------------------------------------------------------------------
@@ -531,7 +564,7 @@ def fit_restitution(speeds, e, sigma=None, *, material_1, radius_1, material_2=N
     def solve(theta0, data):
         res = optimize.least_squares(
             lambda t: setup.residuals(t, data), theta0,
-            jac=lambda t: _jacobian(setup, t, data),
+            jac=lambda t: _central_jacobian(lambda x: setup.residuals(x, data), t),
             method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
         return res.x
 
@@ -679,7 +712,7 @@ def _profile(setup, theta, se, k, chi2_min, thresh, data):
 
         res = optimize.least_squares(
             lambda x: setup.residuals(full(x), data), state["x"],
-            jac=lambda x: _jacobian(setup, full(x), data)[:, others],
+            jac=lambda x: _central_jacobian(lambda y: setup.residuals(full(y), data), x),
             method="lm", xtol=1e-12, ftol=1e-12)
         state["x"] = res.x
         return float(2 * res.cost)
