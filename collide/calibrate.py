@@ -37,7 +37,6 @@ offered, labelled, and never used unless asked for.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -809,8 +808,6 @@ def _validity(setup, est, se, b, g, m1, m2, yield_stress, radius_1, radius_2, wa
                     "not support a velocity-independent loss")
     return msgs
 
-
-del dataclasses
 
 
 def plot_fit(result: FitResult, path, *, title: str | None = None):

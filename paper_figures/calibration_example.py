@@ -127,11 +127,13 @@ def summary(res) -> dict:
 
 def render_md(pure, ext, a_of_y, lam) -> str:
     def row(name, r):
-        e0 = (f"{r.estimate['e0']:.4f} ± {r.stderr['e0']:.4f}" if "e0" in r.estimate else "1 (fixed)")
+        e0 = (f"{r.estimate['e0']:.4f} ± {r.stderr['e0']:.4f}" if "e0" in r.estimate
+              else "1 (fixed)")
         return (f"| {name} | {r.A:.4g} ± {r.A_stderr:.2g} | [{r.A_interval[0]:.4g}, "
-                f"{r.A_interval[1]:.4g}] | {e0} | {r.rms:.2g} | {r.trend['spearman_rho']:+.2f} "
-                f"(p = {r.trend['spearman_p']:.2g}) | {r.trend['runs']} (p = {r.trend['runs_p']:.2g})"
-                f" | {'yes' if r.misfit else 'no'} |")
+                f"{r.A_interval[1]:.4g}] | {e0} | {r.rms:.2g} | "
+                f"{r.trend['spearman_rho']:+.2f} (p = {r.trend['spearman_p']:.2g}) | "
+                f"{r.trend['runs']} (p = {r.trend['runs_p']:.2g}) | "
+                f"{'yes' if r.misfit else 'no'} |")
     lines = [
         "Gugan's croquet ball on a wooden face (10 points, 0.5–6 m/s, sphere on a wall, "
         f"ρ = {BALL['rho']:g} kg/m³, assumed Y = {BALL['Y']:.0e} Pa, ν = {BALL['nu']}; "
@@ -146,7 +148,8 @@ def render_md(pure, ext, a_of_y, lam) -> str:
         f"({pure.residual_runs[0]['from']:g}–{pure.residual_runs[0]['to']:g} m/s) to above it "
         f"({pure.residual_runs[-1]['from']:g}–{pure.residual_runs[-1]['to']:g} m/s): the data "
         "lose energy even as v → 0, which the model cannot.",
-        f"b(1 m/s) = {ext.geometry['b_at_1_m_per_s']:.4g} (with e0; independent of the assumed Y). "
+        f"b(1 m/s) = {ext.geometry['b_at_1_m_per_s']:.4g} (with e0; independent of the "
+        "assumed Y). "
         "A at other assumed Y (with e0): "
         + ", ".join(f"Y = {k} Pa: {v:.4g} s" for k, v in a_of_y.items()) + " (A ∝ Y^(-2/5)).",
     ]
@@ -154,7 +157,8 @@ def render_md(pure, ext, a_of_y, lam) -> str:
         r = lam["result"]
         lines += ["", f"LAMMPS-generated e(v) ({r.n_points} points, nylon, R = "
                       f"{LAMMPS['radius']} m, {LAMMPS['steps_per_collision']} steps per collision)"
-                      f": A_fit/A_true − 1 = {lam['relative_error']:.2g} (LAMMPS's O(dt) error; the "
+                      f": A_fit/A_true − 1 = {lam['relative_error']:.2g} "
+                      "(LAMMPS's O(dt) error; the "
                       f"trend test flags its systematic residuals of rms {r.rms:.1g}).",]
     return "\n".join(lines) + "\n"
 

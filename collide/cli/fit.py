@@ -91,8 +91,9 @@ def run(args):
     out = res.to_dict()
     out["data_file"] = str(args.data)
     if args.plot:
-        calibrate.plot_fit(res, args.plot, title=f"{Path(args.data).name}: {m1.name}, R = {args.radius:g} m"
-                                                + (", wall" if args.wall else ""))
+        title = f"{Path(args.data).name}: {m1.name}, R = {args.radius:g} m" \
+            + (", wall" if args.wall else "")
+        calibrate.plot_fit(res, args.plot, title=title)
         out["plot"] = str(args.plot)
     if args.save_material:
         mat = res.as_material(args.save_material, m1)
