@@ -128,3 +128,15 @@ def test_fitted_material_drives_the_dem_contact():
     assert p.A == 1e-6
     assert damping_parameter(1.0, m, 0.01) == pytest.approx(
         damping_parameter(1.0, material("glass"), 0.01, A=1e-6), rel=1e-15)
+
+
+def test_scene_keeps_a_fitted_material_and_old_fingerprints():
+    from collide.dem import chute_scene
+    from collide.dem.scene import scene_from_dict, scene_to_dict
+
+    plain = scene_to_dict(chute_scene(n_particles=20, length=1.0))
+    # a material without A's uncertainty serialises as before issue 10 (fingerprints hold)
+    assert set(plain["material"]) == {"name", "Y", "nu", "rho", "A", "source"}
+    m = material("glass").replace(name="fitted", A=1e-6, A_stderr=1e-8, A_source="a fit")
+    s = chute_scene(n_particles=20, length=1.0, material=m)
+    assert scene_from_dict(scene_to_dict(s)).material == m

@@ -241,7 +241,9 @@ def scene_to_dict(scene: Scene) -> dict:
     for f in dataclasses.fields(scene):
         v = getattr(scene, f.name)
         if isinstance(v, Material):
-            v = dataclasses.asdict(v)
+            # A's uncertainty and source (issue 10) only when set: old fingerprints hold
+            v = {k: x for k, x in dataclasses.asdict(v).items()
+                 if not (k in ("A_stderr", "A_source") and x in (None, ""))}
         elif isinstance(v, np.ndarray):
             v = v.tolist()
         out[f.name] = v
