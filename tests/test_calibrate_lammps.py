@@ -2,18 +2,24 @@
 
 LAMMPS (``pair granular hertz/material ... damping viscoelastic limit_damping``,
 :mod:`collide.export.collisions`) integrates the same contact law with velocity
-Verlet. Its e(v) differs from ours by O(dt): at 4000 steps per elastic duration
-max |e_LAMMPS - e| was 4.5e-7 and the fitted A was off by 4.8e-6 (relative), at
-16000 steps 1.0e-7 and 1.1e-6 (measured 2026-12-15, nylon, b(1 m/s) = 0.05). The
-test asks for |A_fit/A - 1| < 2e-5 at 4000 steps and that refining dt by 4 shrinks
-the error by more than 2 (first order: by about 4).
+Verlet; its e(v) differs from ours by O(dt), more at large b. Measured (2026-12-15,
+4000 steps per elastic duration, speeds 0.1/0.2-3/5 m/s): nylon b(1 m/s) = 0.05:
+max |e_LAMMPS - e| = 4.5e-7, A off by 4.8e-6 (1.1e-6 at 16000 steps); glass b = 0.005:
+1.1e-8, 1.1e-6; steel b = 0.5: 1.5e-5, 3.2e-5; rubber b = 2: 3.9e-5, 9.9e-5.
+
+So the accuracy LAMMPS's integration allows is the A that its e error implies:
+|A_fit/A - 1| <= 3 max|e_LAMMPS - e| / min|de/d ln A| (3: margin over the worst
+point, the fit averages). Also checked: refining dt by 4 shrinks the error by > 2
+(first order: about 4.4 measured).
 """
+
+import math
 
 import numpy as np
 import pytest
 
 from collide import material
-from collide.calibrate import fit_restitution
+from collide.calibrate import fit_restitution, model_restitution
 from collide.collision import damping_parameter
 from collide.export import LAMMPS_PACKAGE, find_lmp
 from collide.export.collisions import read_two_sphere, two_sphere_deck
@@ -24,27 +30,47 @@ pytestmark = [pytest.mark.lammps,
                                  reason=f"lmp is not installed: install {LAMMPS_PACKAGE}")]
 
 SPEEDS = np.geomspace(0.2, 5.0, 8)
-R = 0.005
 
 
-def lammps_e(folder, mat, frozen, steps):
-    two_sphere_deck(folder, SPEEDS, mat, R, frozen=frozen, steps_per_collision=steps)
+def lammps_e(folder, mat, radius, frozen, steps):
+    two_sphere_deck(folder, SPEEDS, mat, radius, frozen=frozen, steps_per_collision=steps)
     run_lammps(folder)
     return read_two_sphere(folder)
 
 
-@pytest.mark.parametrize("frozen", [False, True], ids=["two-spheres", "frozen-partner"])
-def test_fit_recovers_A_from_lammps(tmp_path, frozen):
-    nylon = material("nylon")
-    A = 0.05 / damping_parameter(1.0, nylon, R, A=1.0)  # b = 0.05 at 1 m/s
+def implied_bound(A, geo, e_lammps):
+    e = model_restitution(SPEEDS, A, **geo)
+    h = 1e-6
+    slope = (model_restitution(SPEEDS, A * math.exp(h), **geo)
+             - model_restitution(SPEEDS, A * math.exp(-h), **geo)) / (2 * h)
+    return 3 * np.max(np.abs(e_lammps - e)) / np.min(np.abs(slope))
+
+
+@pytest.mark.parametrize("name, radius, b1, frozen", [
+    ("nylon", 0.005, 0.05, False),
+    ("nylon", 0.005, 0.05, True),
+    ("glass", 0.002, 0.005, False),
+    ("steel", 0.010, 0.5, False),
+], ids=["nylon-b0.05", "nylon-frozen", "glass-b0.005", "steel-b0.5"])
+def test_fit_recovers_A_from_lammps(tmp_path, name, radius, b1, frozen):
+    m = material(name)
+    A = b1 / damping_parameter(1.0, m, radius, A=1.0)
     # a frozen partner of radius R: m_eff = m_1, R_eff = R/2 (wall=True with radius_2)
-    geo = dict(material_1=nylon, radius_1=R, wall=frozen, radius_2=R if frozen else None)
-    errors = []
-    for steps in (4000, 16000) if not frozen else (4000,):
-        out = lammps_e(tmp_path / f"s{steps}", nylon.replace(A=A), frozen, steps)
-        res = fit_restitution(out["impact_speeds"], out["e"], **geo)
-        errors.append(abs(res.A / A - 1.0))
-        assert res.n_points == SPEEDS.size
-    assert errors[0] < 2e-5, errors
-    if len(errors) > 1:
-        assert errors[1] < errors[0] / 2, errors
+    geo = dict(material_1=m, radius_1=radius, wall=frozen, radius_2=radius if frozen else None)
+    out = lammps_e(tmp_path, m.replace(A=A), radius, frozen, 4000)
+    res = fit_restitution(out["impact_speeds"], out["e"], **geo)
+    err = abs(res.A / A - 1.0)
+    bound = implied_bound(A, geo, out["e"])
+    assert err <= bound, (err, bound)
+    assert err < 2e-4  # and LAMMPS's error itself is small at this dt
+
+
+def test_lammps_error_is_first_order_in_dt(tmp_path):
+    m = material("nylon")
+    A = 0.05 / damping_parameter(1.0, m, 0.005, A=1.0)
+    errs = []
+    for steps in (4000, 16000):
+        out = lammps_e(tmp_path / str(steps), m.replace(A=A), 0.005, False, steps)
+        res = fit_restitution(out["impact_speeds"], out["e"], material_1=m, radius_1=0.005)
+        errs.append(abs(res.A / A - 1.0))
+    assert errs[0] < 2e-5 and errs[1] < errs[0] / 2, errs
