@@ -101,7 +101,7 @@ def read_csv(path, *, with_durations: bool = False):
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's BOM is fine
     except OSError as exc:
         raise InputError(f"data = {str(path)!r} is invalid: cannot be read ({exc.strerror})")
     lines = [(k + 1, ln) for k, ln in enumerate(text.splitlines())
@@ -109,7 +109,7 @@ def read_csv(path, *, with_durations: bool = False):
     if not lines:
         raise InputError(f"data = {str(path)!r} is invalid: no header line "
                          "(need columns impact_speed, restitution[, sigma])")
-    header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
+    header = [h.strip().lower() for h in next(csv.reader([lines[0][1]]))]
     for need in ("impact_speed", "restitution"):
         if need not in header:
             raise InputError(f"column {need!r} is missing in {path.name} line {lines[0][0]}: "
@@ -534,7 +534,13 @@ def fit_restitution(speeds, e, sigma=None, *, material_1, radius_1, material_2=N
         raise InputError(f"e has shape {y.shape}, speeds {g.shape}: must be equal and 1-D")
     sig = None
     if sigma is not None:
-        sig = np.broadcast_to(check.finite("sigma", sigma), g.shape).astype(np.float64)
+        try:
+            sig = np.broadcast_to(check.finite("sigma", sigma), g.shape).astype(np.float64)
+        except ValueError as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"sigma has shape {np.shape(sigma)}: must be a number or one "
+                             f"per point {g.shape}") from None
     _check_data(g, y, sig)
     n, p = g.size, len(names)
     with_tau = durations is not None

@@ -302,6 +302,7 @@ def test_cli_fit_text_reports_misfit(capsys):
     (["--radius", "0.01", "--material", "steel", "--fit", "A,Q"], "fit = 'Q'"),
     (["--radius", "0.01", "--material", "steel", "--fit", "A,Y"], "durations"),
     (["--radius", "0.01", "--material", "steel", "--out", "x.toml"], "save_material"),
+    (["--radius", "0.01", "--material", "steel", "--plot", "/no/such/dir/x.png"], "plot = "),
 ])
 def test_cli_fit_bad_input_is_one_line_exit_2(capsys, argv, match):
     rc = main(["fit", str(example_data())] + argv)
@@ -375,3 +376,17 @@ def test_cli_fit_A_and_Y_from_a_duration_column(tmp_path, capsys):
     assert rc == 0
     assert d["Y"] == pytest.approx(true.Y, rel=1e-6) and d["A"] == pytest.approx(A_TRUE, rel=1e-6)
     assert {"Y_stderr", "correlation"} <= set(d)
+
+
+def test_csv_with_bom_and_capitalised_header(tmp_path):
+    p = tmp_path / "excel.csv"
+    p.write_bytes("\ufeffImpact_Speed, Restitution ,Sigma\n1.0,0.9,0.01\n2.0,0.85,0.01\n"
+                  .encode("utf-8"))
+    g, e, s = read_csv(p)
+    np.testing.assert_array_equal(g, [1.0, 2.0])
+    np.testing.assert_array_equal(s, [0.01, 0.01])
+
+
+def test_sigma_of_the_wrong_shape():
+    with pytest.raises(InputError, match="^sigma has shape"):
+        fit_restitution(G, np.full(G.size, 0.9), [0.1, 0.2], material_1=GLASS, radius_1=R)

@@ -71,6 +71,9 @@ def run(args):
     if (args.save_material is None) != (args.out is None):
         raise InputError("save_material is invalid without --out (and --out without "
                          "--save-material): give both")
+    for opt, value in (("plot", args.plot), ("out", args.out)):
+        if value is not None and not Path(value).resolve().parent.is_dir():
+            raise InputError(f"{opt} = {value!r} is invalid: its folder does not exist")
     table = load_materials(args.materials) if args.materials else None
     m1 = _material(args, table)
     m2 = material(args.material2, table) if args.material2 else None
