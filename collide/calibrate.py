@@ -551,9 +551,10 @@ def fit_restitution(speeds, e, sigma=None, *, material_1, radius_1, material_2=N
             "contact durations [s] (column 'duration') or fit A at an assumed Y")
     n_obs = n + (n if with_tau else 0)
     if n_obs < p or (sig is None and n_obs <= p):
-        raise InputError(f"n_points = {n} is invalid: fitting {p} parameter(s) "
-                         f"{'with' if sig is not None else 'and estimating sigma needs'} "
-                         f"at least {p + (sig is None)} points")
+        need = p + (sig is None)
+        raise InputError(f"n_points = {n} is invalid: fitting {p} parameter(s)"
+                         f"{' and estimating sigma' if sig is None else ''} needs at least "
+                         f"{need} points")
     setup = _make_setup(names, end, m1, radius_1, m2, radius_2, wall)
     tau_y = None
     if with_tau:
