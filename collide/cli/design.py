@@ -19,7 +19,8 @@ def register(sub):
     p.add_argument("--speeds", type=float, nargs="+", default=None,
                    help="impact speeds of the original experiment [m/s] (a range: lo hi)")
     p.add_argument("--radius", type=float, default=None,
-                   help="particle radius of the original [m] (for b and the error in e(v))")
+                   help="particle radius of the original [m] (for b of two equal spheres and "
+                        "the error in e(v))")
     p.add_argument("--A", type=float, default=None,
                    help="the original's dissipative constant A [s] (default: the material's)")
     p.add_argument("--materials", default=None,
@@ -93,7 +94,8 @@ def run(args):
         print(f"  A = {target.A:.4g} s (sqrt(alpha) x original)"
               + (f" +- {target.A_stderr:.2g}" if target.A_stderr else ""))
     if "b" in out:
-        print(f"  b = {min(out['b']):.4g}-{max(out['b']):.4g} over {speeds.min():g}-"
+        print(f"  b (two equal spheres) = {min(out['b']):.4g}-{max(out['b']):.4g} over "
+              f"{speeds.min():g}-"
               f"{speeds.max():g} m/s (lab: {speeds.min() * v_factor:.4g}-"
               f"{speeds.max() * v_factor:.4g} m/s, radius {out['lab_radius']:.4g} m)")
     elif target.A is not None:
