@@ -180,7 +180,7 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
     speeds : array_like, optional
         Impact speeds of the original experiment [m/s]; with ``radius`` [m] (the
         original's particle radius) the error in e at the lab speeds sqrt(alpha) g is
-        reported for each candidate.
+        reported for each candidate (two equal spheres of radius alpha R colliding).
     end : {"force", "geometric"}
     """
     alpha = check.positive("alpha", alpha)
