@@ -163,7 +163,7 @@ def run_case(case: Case, size: str, out, progress=True) -> dict:
             stepped = resumed_from is None or resumed_from < t_end - 1e-12
         except SimulationError as exc:
             failure = str(exc)
-            failure_time = getattr(getattr(exc, "failed_state", None), "time", None)
+            failure_time = exc.failure.get("time")
             series = load_series(folder)
             dt, t_end = scene.dt, float(series["t"][-1])
             steps = int(round(t_end / dt))

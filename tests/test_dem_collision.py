@@ -13,8 +13,8 @@ import pytest
 from collide import contact, symbolic
 from collide.collision import restitution
 from collide.dem import Scene, collision_time, initial_state, advance, suggest_timestep
-from collide.dem.kernel import make_forces
 from collide.dem.neighbours import build_verlet
+from collide.dem.simulate import contact_forces
 from collide.materials import material
 
 CHUTE = material("chute")
@@ -96,7 +96,6 @@ def test_elastic_force_is_minus_energy_gradient():
     """Symbolically, and in the compiled kernel against jax.grad of the Hertz energy."""
     assert sp_equal(symbolic.normal_force_expr.subs(symbolic.A, 0),
                     symbolic.sp.diff(symbolic.hertz_energy_expr, symbolic.xi))
-    forces = make_forces(False, False, False)
     grad = jax.grad(contact.hertz_energy, argnums=0)
     for r1, r2, xi in [(0.05, 0.05, 1e-4), (0.04, 0.06, 3e-6), (0.05, 0.045, 2e-3)]:
         pos = np.array([[0.2, 0.3], [0.2 + (r1 + r2 - xi) * 0.6, 0.3 + (r1 + r2 - xi) * 0.8]])
@@ -104,9 +103,10 @@ def test_elastic_force_is_minus_energy_gradient():
         start = np.empty(3, dtype=np.int64)
         nbr = np.empty(4, dtype=np.int64)
         assert build_verlet(pos, radii, 2, 1.0, 0.01, 16, start, nbr) == 1
-        force, torque = np.empty((2, 2)), np.empty(2)
-        forces(pos, np.zeros((2, 2)), np.zeros(2), radii, 2, 1.0, CHUTE.Y, CHUTE.nu, 0.0, 0.0,
-               0.0, 0.5, start, nbr, force, torque, 0.0)
+        s = Scene(positions=pos, radii=radii, base_positions=np.zeros((0, 2)), base_radii=[],
+                  length=1.0, material=CHUTE, mu=0.0, gravity=0.0, friction=False,
+                  rotation=False, damping=False)
+        force, _ = contact_forces(s, pos)
         xi_k = r1 + r2 - math.dist(pos[0], pos[1])
         kappa = contact.hertz_kappa(CHUTE.Y, CHUTE.nu, CHUTE.Y, CHUTE.nu,
                                     contact.effective_radius(r1, r2))

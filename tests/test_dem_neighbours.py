@@ -5,9 +5,7 @@ import pytest
 
 from collide import contact
 from collide.dem import advance, chute_scene, initial_state, suggest_timestep
-from collide.dem.kernel import make_forces
-from collide.dem.neighbours import build_verlet
-from collide.dem.simulate import Arrays
+from collide.dem.simulate import Arrays, contact_forces
 
 
 def brute_force(scene, pos, vel, spin):
@@ -48,22 +46,10 @@ def brute_force(scene, pos, vel, spin):
 
 
 def kernel_forces(scene, pos, vel, spin, capacity):
-    arrays = Arrays.of(scene)
-    n, N = scene.n, scene.n + scene.n_base
-    P = np.vstack([pos, arrays.base_positions])
-    V = np.vstack([vel, np.zeros((scene.n_base, 2))])
-    W = np.concatenate([spin, np.zeros(scene.n_base)])
-    start = np.empty(n + 1, dtype=np.int64)
-    nbr = np.empty(capacity, dtype=np.int64)
-    need = build_verlet(P, arrays.radii, n, scene.length, scene.skin, 4 * N, start, nbr)
-    assert need > capacity  # the overflow happened and was reported
-    nbr = np.empty(need, dtype=np.int64)
-    assert build_verlet(P, arrays.radii, n, scene.length, scene.skin, 4 * N, start, nbr) == need
-    F, T = np.empty((N, 2)), np.empty(N)
-    make_forces(True, True, True)(P, V, W, arrays.radii, n, scene.length, scene.material.Y,
-                                  scene.material.nu, scene.material.A, scene.mu, scene.gamma_t,
-                                  0.5, start, nbr, F, T, 0.0)
-    return F[:n], T[:n]
+    stats = {}
+    F, T = contact_forces(scene, pos, vel, spin, capacity=capacity, stats=stats)
+    assert stats["capacity"] > capacity  # the overflow happened and the list grew
+    return F, T
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +87,7 @@ def test_list_overflow_grows_and_changes_nothing(packed):
     s, st = packed
     dt = suggest_timestep(s)
     stats_small, stats_big = {}, {}
+    st = st.without_list()  # both calls build a list: one in storage of one entry
     a = advance(s, st, 300, dt, nbr_capacity=1, stats=stats_small)
     b = advance(s, st, 300, dt, stats=stats_big)
     assert stats_small["capacity"] > 1

@@ -88,13 +88,13 @@ def test_too_large_step_refused_and_overlap_stops_the_run(tmp_path):
     tau = collision_time(s)
     with pytest.raises(ValueError, match=r"dt = .* must be <= tau_c/20 = .*tau_c = "):
         run(s, 0.1, dt=tau / 4, progress=False)
-    with pytest.raises(SimulationError, match=r"overlap at t = .*max_overlap"):
+    with pytest.raises(SimulationError, match=r"(overlap|tunnelling) at t = .*max_overlap"):
         run(s, 0.1, out=tmp_path, dt=tau, force=True, progress=False)
     failure = json.loads((tmp_path / "failure.json").read_text())
     with np.load(tmp_path / "checkpoint.npz") as f:
         assert float(f["time"]) < failure["time"]  # the last good checkpoint is kept
     assert (tmp_path / "failed_state.npz").exists()
-    with pytest.raises(SimulationError, match="not finite at t = "):
+    with pytest.raises(SimulationError, match="(not finite|tunnelling) at t = "):
         run(s.replace(gravity=1e308), 0.1, dt=tau / 50, progress=False)
 
 

@@ -42,31 +42,93 @@ that it is never attractive), and ``F_t = -sign(v_t) min(gamma_t |v_t|, mu F_n)`
 the contact point, the middle of the overlap, at distances ``a_i = R_i - xi/2`` and
 ``a_j = R_j - xi/2`` from the centres. Sphere i receives ``-F_n n + F_t t`` and the
 torque ``a_i F_t``; j the opposite force and the torque ``a_j F_t`` (a_i + a_j is the
-distance of the centres, so angular momentum is conserved). The compiled step contains only
-the terms the scene asks for: :func:`make_advance` returns a small compiled
-closure over the three flags into which the step is inlined, so each
-combination is compiled (and cached) separately with the other terms removed.
+distance of the centres, so angular momentum is conserved).
 
-The kernel is a pure function of arrays (it updates the arrays it is given,
-which :mod:`collide.dem.run` copies from an immutable state), so a JAX kernel
-could stand beside it.
+Layout
+------
+:func:`make_advance` returns one compiled function per choice of terms (friction,
+rotation, damping: constants, so unused terms are removed) and of threads. It
+works on a :class:`Kernel` record of arrays in the list's order (see
+:mod:`collide.dem.neighbours`): at every neighbour-list build all per-sphere arrays
+are reordered by cell, column by column along the flow (LAMMPS's ``atom_modify
+sort``, jax-md's ``sort_map``), so that spheres near in space are near in memory;
+``order`` maps list rows back to the user's sphere index. The constants of a run are
+one :class:`Params` record. ``nsteps = 0`` only builds the list and evaluates the
+forces (the initial state).
+
+Failure checks, every step: a non-finite position or velocity, a sphere that moved
+more than ``max_overlap`` of its radius in one step (it could pass through a partner
+before the overlap check sees it: tunnelling), a centre below the lowest base centre
+(it fell through the base), and a compression beyond ``max_overlap`` of the smaller
+radius. The kernel stops at the first and reports it; moves beyond the skin are no
+failure (the list is rebuilt before the forces).
+
+Threads. ``threads >= 2`` splits the spheres into that many contiguous strips of the
+list order (columns of cells, so strips are slabs of the chute); each thread adds its
+pairs' forces into its own accumulator, and a second parallel loop sums the
+accumulators in a fixed order. No races, and the result is bit-identical from run to
+run for a fixed thread count (it differs from the serial kernel at rounding).
 """
 
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from .. import contact
-from .neighbours import build_verlet
+from .neighbours import build_list
 from .space import periodic_dx
 
-__all__ = ["make_advance", "make_forces", "OK", "OVERLAP", "NOT_FINITE", "STATUS"]
+__all__ = ["Params", "Kernel", "make_advance", "OK", "OVERLAP", "NOT_FINITE", "TUNNEL",
+           "BELOW_BASE", "STATUS"]
 
-OK, OVERLAP, NOT_FINITE = 0, 1, 2
-STATUS = {OK: "ok", OVERLAP: "overlap", NOT_FINITE: "not finite"}
+OK, OVERLAP, NOT_FINITE, TUNNEL, BELOW_BASE = 0, 1, 2, 3, 4
+STATUS = {OK: "ok", OVERLAP: "overlap", NOT_FINITE: "not finite",
+          TUNNEL: "tunnelling", BELOW_BASE: "below the base"}
+
+
+class Params(NamedTuple):
+    """The constants of a run, built once (:func:`collide.dem.simulate.params`)."""
+
+    n: int              # mobile spheres
+    length: float       # period in x [m]
+    dt: float           # step [s]
+    gx: float           # gravity [m/s^2]
+    gy: float
+    Y: float            # Young's modulus [Pa]
+    nu: float           # Poisson ratio
+    A: float            # dissipative constant [s] (0: no damping)
+    mu: float           # Coulomb friction
+    gamma_t: float      # tangential damping [kg/s]
+    skin: float         # Verlet skin [m]
+    max_overlap: float  # largest compression / smaller radius; also the largest move / R
+    max_rows: int       # cap on cell rows
+    y_floor: float      # lowest base centre [m] (-inf: no base)
+
+
+class Kernel(NamedTuple):
+    """Arrays the kernel works on, mobile rows in list order (updated in place).
+
+    ``pos`` and ``radii`` have N = n + n_base rows (the fixed base last, never
+    reordered); the others n. ``ref`` holds the positions at the last build.
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    spin: np.ndarray
+    acc: np.ndarray
+    ang: np.ndarray
+    accp: np.ndarray
+    angp: np.ndarray
+    radii: np.ndarray
+    inv_m: np.ndarray
+    inv_I: np.ndarray
+    order: np.ndarray
+    ref: np.ndarray
+    start: np.ndarray
 
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
@@ -98,35 +160,37 @@ _hertz_kappa = numba.njit(contact.hertz_kappa, inline="always", cache=True)
 _effective_radius = numba.njit(contact.effective_radius, inline="always", cache=True)
 
 
-@numba.njit(inline="always", cache=True)
-def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
-           start, nbr, force, torque, dt, friction, rotation, damping):
-    """Contact forces and torques (see :func:`make_forces`); inlined into each variant,
-    where the flags are constants."""
+@numba.njit(inline="always")
+def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
+    """Forces of the listed pairs of spheres lo..hi-1, added into ``out`` (N, 3):
+    (fx, fy, torque). Returns (status, i, j, largest compression / smaller radius)."""
     use_vel = damping or friction
-    force[:, :] = 0.0
-    torque[:] = 0.0
+    pos = k.pos
+    radii = k.radii
+    start = k.start
+    length = p.length
     status = OK
     worst = 0.0
     bad_i = -1
     bad_j = -1
-    for i in range(n):
-        xi_ = pos[i, 0]
-        yi_ = pos[i, 1]
+    for i in range(lo, hi):
+        x_i = pos[i, 0]
+        y_i = pos[i, 1]
         ri = radii[i]
         fx = 0.0
         fy = 0.0
         ti = 0.0
         vxi = vyi = wi = dvx = dvy = ai = aj = 0.0
         if use_vel:
-            vxi = vel[i, 0]
-            vyi = vel[i, 1]
-            wi = spin[i] if rotation else 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            dx = periodic_dx(pos[j, 0] - xi_, length)
-            dy = pos[j, 1] - yi_
-            rs = ri + radii[j]
+            vxi = vp[i, 0]
+            vyi = vp[i, 1]
+            wi = wp[i] if rotation else 0.0
+        for m in range(start[i], start[i + 1]):
+            j = nbr[m]
+            dx = periodic_dx(pos[j, 0] - x_i, length)
+            dy = pos[j, 1] - y_i
+            rj = radii[j]
+            rs = ri + rj
             r2 = dx * dx + dy * dy
             if r2 >= rs * rs:
                 continue
@@ -134,24 +198,24 @@ def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
             comp = rs - r
             nx = dx / r
             ny = dy / r
-            rj = radii[j]
-            if comp > worst * min(ri, rj):
-                worst = comp / min(ri, rj)
-                if worst > max_overlap:
+            rmin = min(ri, rj)
+            if comp > worst * rmin:
+                worst = comp / rmin
+                if worst > p.max_overlap and status == OK:
                     status = OVERLAP
                     bad_i = i
                     bad_j = j
-            kappa = _hertz_kappa(Y, nu, Y, nu, _effective_radius(ri, rj))
+            kappa = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, rj))
             if use_vel:
-                dvx = vxi - vel[j, 0]
-                dvy = vyi - vel[j, 1]
+                dvx = vxi - vp[j, 0]
+                dvy = vyi - vp[j, 1]
             if damping:
                 xd = dvx * nx + dvy * ny
-                fn = _normal_force(comp, xd, kappa, A)
-                if xd > 0.0 and comp < (1.0 + 1e-6) * xd * dt:
+                fn = _normal_force(comp, xd, kappa, p.A)
+                if xd > 0.0 and comp < (1.0 + 1e-6) * xd * p.dt:
                     # first step in contact (the contact began phi*dt ago)
-                    xs = xd * dt
-                    fd = _normal_force(xs, xd, kappa, A) - _normal_force(xs, 0.0, kappa, 0.0)
+                    xs = xd * p.dt
+                    fd = _normal_force(xs, xd, kappa, p.A) - _normal_force(xs, 0.0, kappa, 0.0)
                     fn -= hurwitz_zeta_m12(min(comp / xs, 1.0)) * fd
                     if fn < 0.0:
                         fn = 0.0
@@ -166,180 +230,269 @@ def forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
                     # they add up to the distance, so angular momentum is conserved
                     ai = ri - 0.5 * comp
                     aj = rj - 0.5 * comp
-                    vt += wi * ai + spin[j] * aj
-                ft = _tangential_force(vt, gamma_t, mu, fn)
+                    vt += wi * ai + wp[j] * aj
+                ft = _tangential_force(vt, p.gamma_t, p.mu, fn)
                 gx -= ft * ny
                 gy += ft * nx
                 if rotation:
                     ti += ai * ft
-                    torque[j] += aj * ft
+                    out[j, 2] += aj * ft
             fx += gx
             fy += gy
-            force[j, 0] -= gx
-            force[j, 1] -= gy
-        force[i, 0] += fx
-        force[i, 1] += fy
-        if rotation:
-            torque[i] += ti
+            out[j, 0] -= gx
+            out[j, 1] -= gy
+        out[i, 0] += fx
+        out[i, 1] += fy
+        out[i, 2] += ti
     return status, bad_i, bad_j, worst
 
 
+@numba.njit(inline="always")
+def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
+    """First kick, drift and velocity prediction of spheres lo..hi-1.
 
-@numba.njit(inline="always", cache=True)
-def advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length, dt, gx, gy,
-            Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps, nbr, friction, rotation,
-            damping):
-    """See :func:`make_advance`; inlined into each variant, where the flags are constants."""
+    Returns (largest squared move since the build, a failing sphere or -1, its status)."""
+    pos, vel, acc, accp = k.pos, k.vel, k.acc, k.accp
+    dt = p.dt
+    d2max = 0.0
+    bad = -1
+    why = OK
+    for i in range(lo, hi):
+        vx = vel[i, 0] + h * acc[i, 0]
+        vy = vel[i, 1] + h * acc[i, 1]
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        sx = dt * vx
+        sy = dt * vy
+        pos[i, 0] += sx
+        pos[i, 1] += sy
+        if use_vel:
+            # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
+            vp[i, 0] = vx + h * (2.0 * acc[i, 0] - accp[i, 0])
+            vp[i, 1] = vy + h * (2.0 * acc[i, 1] - accp[i, 1])
+            accp[i, 0] = acc[i, 0]
+            accp[i, 1] = acc[i, 1]
+        if rotation:
+            wh = k.spin[i] + h * k.ang[i]
+            k.spin[i] = wh
+            if use_vel:
+                wp[i] = wh + h * (2.0 * k.ang[i] - k.angp[i])
+                k.angp[i] = k.ang[i]
+        ddx = pos[i, 0] - k.ref[i, 0]
+        ddy = pos[i, 1] - k.ref[i, 1]
+        d2 = ddx * ddx + ddy * ddy
+        if d2 > d2max:
+            d2max = d2
+        lim = p.max_overlap * k.radii[i]
+        if not (sx * sx + sy * sy <= lim * lim):  # also NaN
+            if bad < 0:
+                bad = i
+                why = TUNNEL if np.isfinite(sx) and np.isfinite(sy) else NOT_FINITE
+        elif pos[i, 1] < p.y_floor and bad < 0:
+            bad = i
+            why = BELOW_BASE
+    return d2max, bad, why
+
+
+@numba.njit(inline="always")
+def _kick(k, p, lo, hi, f, h, rotation):
+    """Accelerations from the forces ``f`` (N, 3) and the second kick of lo..hi-1;
+    returns a sphere with a non-finite velocity or spin, or -1."""
+    bad = -1
+    for i in range(lo, hi):
+        a0 = f[i, 0] * k.inv_m[i] + p.gx
+        a1 = f[i, 1] * k.inv_m[i] + p.gy
+        k.acc[i, 0] = a0
+        k.acc[i, 1] = a1
+        k.vel[i, 0] += h * a0
+        k.vel[i, 1] += h * a1
+        if rotation:
+            k.ang[i] = f[i, 2] * k.inv_I[i]
+            k.spin[i] += h * k.ang[i]
+        if not (abs(k.vel[i, 0]) + abs(k.vel[i, 1]) + abs(k.spin[i]) < np.inf) and bad < 0:
+            bad = i
+    return bad
+
+
+@numba.njit(inline="always")
+def _rebuild(k, p, nbr, vp, wp):
+    """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
+    ``wp``) by cell, and build the half list.
+
+    Returns the (possibly grown) list storage."""
+    n = p.n
+    while True:
+        perm, count = build_list(k.pos, k.radii, n, p.length, p.skin, p.max_rows, k.start,
+                                 nbr, True)
+        if count <= nbr.size:
+            break
+        nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
+    # the list was built for the new order: move every per-sphere array with it
+    for a in (k.pos, k.vel, k.acc, k.accp, vp):
+        tmp = a[:n].copy()
+        for i in range(n):
+            a[i, 0] = tmp[perm[i], 0]
+            a[i, 1] = tmp[perm[i], 1]
+    for b in (k.spin, k.ang, k.angp, k.radii, k.inv_m, k.inv_I, wp):
+        tmp1 = b[:n].copy()
+        for i in range(n):
+            b[i] = tmp1[perm[i]]
+    tmpo = k.order.copy()
+    for i in range(n):
+        k.order[i] = tmpo[perm[i]]
+        k.ref[i, 0] = k.pos[i, 0]
+        k.ref[i, 1] = k.pos[i, 1]
+    return nbr
+
+
+@numba.njit(inline="always")
+def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     use_vel = damping or friction
-    N = pos.shape[0]
-    h = 0.5 * dt
-    start = np.empty(n + 1, dtype=np.int64)
-    ref = pos[:n].copy()
-    force = np.empty((N, 2))
-    torque = np.empty(N)
+    n = p.n
+    N = k.pos.shape[0]
+    h = 0.5 * p.dt
+    T = max(threads, 1)
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
-    lim2 = (0.5 * skin) ** 2
+    acc_f = np.zeros((T, N, 3))
+    f = acc_f[0]
+    bounds = np.empty(T + 1, dtype=np.int64)
+    for t in range(T + 1):
+        bounds[t] = (t * n) // T
+    st_t = np.zeros(T, dtype=np.int64)
+    bi_t = np.zeros(T, dtype=np.int64)
+    bj_t = np.zeros(T, dtype=np.int64)
+    wv_t = np.zeros(T)
+    d2_t = np.zeros(T)
+    lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
-    need = True
     status = OK
     bad_i = -1
     bad_j = -1
     worst = 0.0
     max_disp = 0.0
     done = 0
-    for step in range(nsteps):
-        # kick and drift
-        d2max = 0.0
-        bad = -1
-        for i in range(n):
-            for c in range(2):
-                vh = vel[i, c] + h * acc[i, c]
-                vel[i, c] = vh
-                pos[i, c] += dt * vh
-                if use_vel:
-                    # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
-                    vp[i, c] = vh + h * (2.0 * acc[i, c] - accp[i, c])
-                    accp[i, c] = acc[i, c]
-            if rotation:
-                wh = spin[i] + h * ang[i]
-                spin[i] = wh
-                if use_vel:
-                    wp[i] = wh + h * (2.0 * ang[i] - angp[i])
-                    angp[i] = ang[i]
-            ddx = pos[i, 0] - ref[i, 0]
-            ddy = pos[i, 1] - ref[i, 1]
-            d2 = ddx * ddx + ddy * ddy
-            if d2 > d2max:
-                d2max = d2
-            if not d2 < 1e200:  # NaN or infinite: stop before building lists on it
-                bad = i
-        if bad >= 0:
-            status = NOT_FINITE
-            bad_i = bad
-            done = step + 1
-            break
-        if d2max > max_disp and not need:
-            max_disp = d2max
+    need = not built
+    for step in range(0 if nsteps == 0 else 1, nsteps + 1):
+        if step > 0:  # kick and drift (nsteps = 0: the forces of the given state only)
+            if threads <= 1:
+                d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
+            else:
+                for t in numba.prange(T):
+                    d2, b, w = _drift(k, p, bounds[t], bounds[t + 1], vp, wp, h, use_vel,
+                                      rotation)
+                    d2_t[t] = d2
+                    bi_t[t] = b
+                    st_t[t] = w
+                d2max, bad, why = 0.0, -1, OK
+                for t in range(T):
+                    d2max = max(d2max, d2_t[t])
+                    if bad < 0 and bi_t[t] >= 0:
+                        bad, why = bi_t[t], st_t[t]
+            if bad >= 0:
+                status = why
+                bad_i = bad
+                done = step
+                break
+            if d2max > max_disp and not need:
+                max_disp = d2max
+            need = need or d2max > lim2
         # neighbour list: rebuilt before any sphere has moved skin/2
-        if need or d2max > lim2:
-            while True:
-                count = build_verlet(pos, radii, n, length, skin, max_rows, start, nbr)
-                if count <= nbr.size:
-                    break
-                nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
-            for i in range(n):
-                ref[i, 0] = pos[i, 0]
-                ref[i, 1] = pos[i, 1]
+        if need:
+            nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
             need = False
+        if step == 0 and use_vel:  # the forces of the given state
+            for i in range(n):
+                vp[i, 0] = k.vel[i, 0]
+                vp[i, 1] = k.vel[i, 1]
+                if rotation:
+                    wp[i] = k.spin[i]
         # forces at the new positions and predicted velocities
-        if use_vel:
-            st, bi, bj, wv = forces(pos, vp, wp, radii, n, length, Y, nu, A, mu, gamma_t,
-                                    max_overlap, start, nbr, force, torque, dt, friction, rotation,
-                                    damping)
+        if threads <= 1:
+            f[:, :] = 0.0
+            st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, f, friction, rotation,
+                                          damping)
         else:
-            st, bi, bj, wv = forces(pos, vel, spin, radii, n, length, Y, nu, A, mu,
-                                    gamma_t, max_overlap, start, nbr, force, torque, dt, friction,
-                                    rotation, damping)
-        # second kick
-        for i in range(n):
-            a0 = force[i, 0] * inv_m[i] + gx
-            a1 = force[i, 1] * inv_m[i] + gy
-            acc[i, 0] = a0
-            acc[i, 1] = a1
-            vel[i, 0] += h * a0
-            vel[i, 1] += h * a1
-            if rotation:
-                ang[i] = torque[i] * inv_I[i]
-                spin[i] += h * ang[i]
-        done = step + 1
+            for t in numba.prange(T):
+                acc_f[t][:, :] = 0.0
+                s, a, b, w = _pair_forces(k, p, bounds[t], bounds[t + 1], nbr, vp, wp,
+                                          acc_f[t], friction, rotation, damping)
+                st_t[t] = s
+                bi_t[t] = a
+                bj_t[t] = b
+                wv_t[t] = w
+            st, bi, bj, wv = OK, -1, -1, 0.0
+            for t in range(T):
+                wv = max(wv, wv_t[t])
+                if st == OK and st_t[t] != OK:
+                    st, bi, bj = st_t[t], bi_t[t], bj_t[t]
+            for t in numba.prange(T):  # fixed-order sum of the accumulators
+                for i in range(bounds[t], bounds[t + 1]):
+                    for c in range(3):
+                        s = acc_f[0][i, c]
+                        for u in range(1, T):
+                            s += acc_f[u][i, c]
+                        f[i, c] = s
         if wv > worst:
             worst = wv
         if st != OK:
             status, bad_i, bad_j = st, bi, bj
+            done = step
             break
-    if status == OK:
-        for i in range(n):
-            if not (np.isfinite(pos[i, 0]) and np.isfinite(pos[i, 1])
-                    and np.isfinite(vel[i, 0]) and np.isfinite(vel[i, 1])
-                    and np.isfinite(spin[i])):
-                status = NOT_FINITE
-                bad_i = i
-                break
+        if step == 0:
+            # accelerations of the given state (no kick)
+            for i in range(n):
+                k.acc[i, 0] = f[i, 0] * k.inv_m[i] + p.gx
+                k.acc[i, 1] = f[i, 1] * k.inv_m[i] + p.gy
+                k.ang[i] = f[i, 2] * k.inv_I[i] if rotation else 0.0
+            continue
+        # second kick
+        if threads <= 1:
+            bad = _kick(k, p, 0, n, f, h, rotation)
+        else:
+            for t in numba.prange(T):
+                bi_t[t] = _kick(k, p, bounds[t], bounds[t + 1], f, h, rotation)
+            bad = -1
+            for t in range(T):
+                if bad < 0 and bi_t[t] >= 0:
+                    bad = bi_t[t]
+        done = step
+        if bad >= 0:
+            status = NOT_FINITE
+            bad_i = bad
+            break
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
 
 @lru_cache(maxsize=None)
-def make_forces(friction: bool, rotation: bool, damping: bool):
-    """The compiled force routine for one choice of terms.
+def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1):
+    """The compiled multi-step integrator for one choice of terms and threads.
 
-    ``forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
-    start, nbr, force, torque, dt)`` (dt [s]: the step, for the onset correction; 0
-    for none) overwrites ``force`` (N, 2) [N] and ``torque``
-    (N,) [N m] and returns ``(status, i, j, xi_over_r)``: the largest compression
-    relative to the smaller radius, and status ``OVERLAP`` with the pair (i, j)
-    when it exceeds ``max_overlap``.
-    """
-    friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
-
-    # a closure over three constants only: numba compiles and caches one variant per
-    # combination, with the unused terms removed
-    @numba.njit(cache=True, fastmath=_FASTMATH)
-    def forces_variant(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
-                       start, nbr, force, torque, dt):
-        return forces(pos, vel, spin, radii, n, length, Y, nu, A, mu, gamma_t, max_overlap,
-                      start, nbr, force, torque, dt, friction, rotation, damping)
-
-    return forces_variant
-
-
-@lru_cache(maxsize=None)
-def make_advance(friction: bool, rotation: bool, damping: bool):
-    """The compiled multi-step integrator for one choice of terms.
-
-    ``advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length, dt, gx, gy,
-    Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps, nbr)`` advances
-    ``nsteps`` steps of size ``dt`` in place: pos (N, 2) [m] (rows n.. are the
-    fixed base), vel (N, 2), spin (N,), acc (N, 2) and ang (N,) (accelerations
-    at the current state, from :func:`make_forces`), accp and angp (those of
-    the previous step, for the velocity predictor). ``nbr`` is the initial
-    Verlet storage; it grows when a build needs more room.
+    ``advance(k, p, nbr, built, nsteps)`` advances the :class:`Kernel` record ``k``
+    ``nsteps`` steps of ``p.dt`` in place (``p``: :class:`Params`). ``k.start`` and
+    ``nbr`` hold the half list (CSR: the partners of row i are
+    ``nbr[start[i]:start[i + 1]]``, all > i, in list order); ``built`` says whether
+    they and ``k.ref`` are valid (else the first step builds them). ``nsteps = 0``
+    builds the list if needed and sets ``acc`` and ``ang`` from the forces.
 
     Returns ``(status, steps_done, n_builds, nbr, max_disp, bad_i, bad_j, worst)``
-    (worst: the largest compression / smaller radius seen in the call):
-    status is ``OK``, ``OVERLAP`` (a compression beyond ``max_overlap`` of the
-    smaller radius) or ``NOT_FINITE``; on failure the arrays hold the failed
-    step and the caller discards them.
+    (worst: the largest compression / smaller radius seen; bad_i, bad_j rows of ``k``);
+    on failure the arrays hold the failed step and the caller discards them.
+    ``threads >= 2`` compiles the parallel kernel (see the module docstring).
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
+    threads = int(threads)
 
-    @numba.njit(cache=True, fastmath=_FASTMATH)
-    def advance_variant(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length,
-                        dt, gx, gy, Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps,
-                        nbr):
-        return advance(pos, vel, spin, acc, ang, accp, angp, radii, inv_m, inv_I, n, length,
-                       dt, gx, gy, Y, nu, A, mu, gamma_t, skin, max_overlap, max_rows, nsteps,
-                       nbr, friction, rotation, damping)
+    if threads <= 1:
+        @numba.njit(cache=True, fastmath=_FASTMATH)
+        def advance_serial(k, p, nbr, built, nsteps):
+            return _advance(k, p, nbr, built, nsteps, friction, rotation, damping, 1)
 
-    return advance_variant
+        return advance_serial
+
+    @numba.njit(cache=True, fastmath=_FASTMATH, parallel=True)
+    def advance_parallel(k, p, nbr, built, nsteps):
+        return _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads)
+
+    return advance_parallel

@@ -11,7 +11,16 @@ silently dropped.
 
 Cells are at least ``2 R_max + skin`` wide, so the 3 x 3 cells around a sphere
 hold all its partners. In y the grid spans the spheres' current range (capped
-at ``max_rows`` rows: spheres beyond share the last row, which stays correct).
+at ``max_rows`` rows and at about 4 cells per sphere: spheres beyond share the
+last row, which stays correct). Cells are numbered column by column along the
+flow (``c = ix * ncy + iy``): a chute is long and shallow, so this keeps the
+partners of a sphere within a few columns' worth of rows of it.
+
+Memory order. :func:`build_list` can also return the cell order of the mobile
+spheres (``perm``, new row -> old row) and build the list for that order: the
+caller then moves every per-sphere array with ``perm``, so spheres near in space
+are near in memory, and each row's partners come out sorted (CSR half list with
+sorted neighbours). The fixed base keeps its rows N - n_base..N - 1.
 """
 
 from __future__ import annotations
@@ -21,7 +30,7 @@ import numpy as np
 
 from .space import periodic_dx, wrap_x
 
-__all__ = ["build_cells", "build_verlet", "min_length"]
+__all__ = ["build_cells", "build_list", "build_verlet", "min_length"]
 
 
 def min_length(radii_max: float, skin: float) -> float:
@@ -31,7 +40,7 @@ def min_length(radii_max: float, skin: float) -> float:
 
 @numba.njit(cache=True)
 def build_cells(pos, length, cell_min, max_rows):
-    """Counting sort of the spheres into cells.
+    """Counting sort of the spheres into cells, numbered column by column.
 
     Parameters
     ----------
@@ -51,7 +60,8 @@ def build_cells(pos, length, cell_min, max_rows):
     ymin, cy : float
         Bottom of the grid and row height [m].
     cell_start : ndarray, shape (ncx * ncy + 1,)
-        Sphere indices of cell c are ``order[cell_start[c]:cell_start[c + 1]]``.
+        Sphere indices of cell ``c = ix * ncy + iy`` are
+        ``order[cell_start[c]:cell_start[c + 1]]``, ascending.
     order : ndarray, shape (N,)
     """
     N = pos.shape[0]
@@ -66,13 +76,14 @@ def build_cells(pos, length, cell_min, max_rows):
         if y > ymax:
             ymax = y
     cy = cell_min
-    ncy = min(int((ymax - ymin) / cy) + 1, max_rows)
+    rows = min(max_rows, max(1, (4 * N + 16) // ncx))
+    ncy = min(int((ymax - ymin) / cy) + 1, rows)
     cell_of = np.empty(N, dtype=np.int64)
     counts = np.zeros(ncx * ncy + 1, dtype=np.int64)
     for i in range(N):
         ix = min(int(pos[i, 0] / cx), ncx - 1)
         iy = min(int((pos[i, 1] - ymin) / cy), ncy - 1)
-        c = iy * ncx + ix
+        c = ix * ncy + iy
         cell_of[i] = c
         counts[c + 1] += 1
     for c in range(ncx * ncy):
@@ -87,13 +98,15 @@ def build_cells(pos, length, cell_min, max_rows):
 
 
 @numba.njit(cache=True)
-def build_verlet(pos, radii, n_mobile, length, skin, max_rows, start, nbr):
-    """Fill the Verlet half list; return the number of entries it needs.
+def build_list(pos, radii, n_mobile, length, skin, max_rows, start, nbr, reorder):
+    """Fill the Verlet half list; return ``(perm, count)``.
 
-    Wraps the mobile spheres' x into [0, length) first. ``start`` (shape
-    ``(n_mobile + 1,)``) and ``nbr`` are written in place; entries beyond
-    ``nbr.size`` are counted but not written, so a return value above
-    ``nbr.size`` means: grow ``nbr`` and build again.
+    Wraps the mobile spheres' x into [0, length) first. With ``reorder`` the
+    list is built for the mobile spheres in cell order: new row i is old row
+    ``perm[i]`` (the caller must move its arrays so); otherwise ``perm`` is the
+    identity. ``start`` (shape ``(n_mobile + 1,)``) and ``nbr`` are written in
+    place; entries beyond ``nbr.size`` are counted but not written, so a
+    ``count`` above ``nbr.size`` means: grow ``nbr`` and build again.
     """
     N = pos.shape[0]
     for i in range(n_mobile):
@@ -103,31 +116,49 @@ def build_verlet(pos, radii, n_mobile, length, skin, max_rows, start, nbr):
         if radii[i] > rmax:
             rmax = radii[i]
     ncx, ncy, ymin, cy, cell_start, order = build_cells(pos, length, 2.0 * rmax + skin, max_rows)
+    perm = np.arange(n_mobile)
+    new = np.arange(N)  # old row -> new row
+    if reorder:
+        m = 0
+        for k in range(N):
+            o = order[k]
+            if o < n_mobile:
+                perm[m] = o
+                new[o] = m
+                m += 1
     cx = length / ncx
     span_x = 3 if ncx >= 3 else ncx
     cap = nbr.size
     count = 0
     for i in range(n_mobile):
         start[i] = count
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        ri = radii[i] + skin
-        ix = min(int(xi / cx), ncx - 1)
-        iy = min(int((yi - ymin) / cy), ncy - 1)
-        for ky in range(max(iy - 1, 0), min(iy + 2, ncy)):
-            for kx in range(span_x):
-                col = (ix - 1 + kx) % ncx if ncx >= 3 else kx
-                c = ky * ncx + col
+        o = perm[i]
+        x_i = pos[o, 0]
+        y_i = pos[o, 1]
+        ri = radii[o] + skin
+        ix = min(int(x_i / cx), ncx - 1)
+        iy = min(int((y_i - ymin) / cy), ncy - 1)
+        for kx in range(span_x):
+            col = (ix - 1 + kx) % ncx if ncx >= 3 else kx
+            for ky in range(max(iy - 1, 0), min(iy + 2, ncy)):
+                c = col * ncy + ky
                 for k in range(cell_start[c], cell_start[c + 1]):
-                    j = order[k]
+                    q = order[k]
+                    j = new[q]
                     if j <= i:
                         continue
-                    dx = periodic_dx(pos[j, 0] - xi, length)
-                    dy = pos[j, 1] - yi
-                    cut = ri + radii[j]
+                    dx = periodic_dx(pos[q, 0] - x_i, length)
+                    dy = pos[q, 1] - y_i
+                    cut = ri + radii[q]
                     if dx * dx + dy * dy < cut * cut:
                         if count < cap:
                             nbr[count] = j
                         count += 1
     start[n_mobile] = count
-    return count
+    return perm, count
+
+
+@numba.njit(cache=True)
+def build_verlet(pos, radii, n_mobile, length, skin, max_rows, start, nbr):
+    """:func:`build_list` without reordering; returns the entries it needs."""
+    return build_list(pos, radii, n_mobile, length, skin, max_rows, start, nbr, False)[1]

@@ -24,6 +24,7 @@ An interrupted run loses at most one checkpoint interval.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import platform
@@ -44,8 +45,7 @@ from .simulate import (Arrays, SimulationError, State, advance, initial_state,
 
 __all__ = ["run", "RunResult", "code_version", "load_checkpoint"]
 
-_STATE_FIELDS = ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
-                 "previous_accelerations", "previous_angular_accelerations")
+_STATE_FIELDS = tuple(f.name for f in dataclasses.fields(State) if f.name not in ("step", "time"))
 _SERIES = ("t", "kinetic_translational", "kinetic_rotational", "temperature", "mean_vx",
            "mean_height", "max_compression")
 

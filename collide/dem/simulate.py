@@ -8,18 +8,18 @@ returns the state ``nsteps`` steps later (a new object; the input is left alone)
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate as check
 from .. import contact
-from ..errors import SimulationError
-from .kernel import OK, OVERLAP, STATUS, make_advance, make_forces
-from .neighbours import build_verlet, min_length
+from ..errors import InputError, SimulationError
+from .kernel import BELOW_BASE, OK, OVERLAP, STATUS, TUNNEL, Kernel, Params, make_advance
+from .neighbours import min_length
 from .scene import Scene
 
-__all__ = ["State", "Arrays", "SimulationError", "initial_state", "advance", "suggest_timestep",
+__all__ = ["State", "Arrays", "params", "SPHERE_FIELDS", "contact_forces", "SimulationError", "initial_state", "advance", "suggest_timestep",
            "collision_time", "STEPS_PER_COLLISION", "MAX_DT_FRACTION", "resolve_timestep",
            "kinetic_energy", "elastic_energy", "total_energy"]
 
@@ -29,9 +29,26 @@ STEPS_PER_COLLISION = 50
 MAX_DT_FRACTION = 1.0 / 20.0
 
 
+_ARRAY = {"float": np.float64, "int": np.int64}
+
+
+def _array_field(kind: str, default_empty: bool = False):
+    meta = {"dtype": _ARRAY[kind]}
+    return field(default=None, metadata=meta) if default_empty else field(metadata=meta)
+
+
 @dataclass(frozen=True, eq=False)
 class State:
     """The dynamic state of the mobile spheres at one instant (arrays read-only).
+
+    The sphere arrays are in the user's order (that of ``scene.positions``); the
+    neighbour list (the last five fields) is in its own, cell, order, ``order``
+    mapping its rows to the user's indices. A state without a list (those fields
+    empty, the default) gets one on its first step; with one, :func:`advance`
+    rebuilds it only when the skin criterion says so, so a run cut into calls
+    (and resumed from a checkpoint, which stores every field) steps exactly as
+    one uninterrupted call. Every field is an array or a scalar:
+    ``State(**state.as_dict())`` is the same state.
 
     Attributes
     ----------
@@ -53,27 +70,65 @@ class State:
     previous_accelerations, previous_angular_accelerations : ndarray
         Those of the step before (for the velocity predictor; equal to the
         current ones at t = 0).
+    order : ndarray of int, shape (n,) or (0,)
+        Row r of the list is sphere ``order[r]``.
+    list_start, list_index : ndarray of int
+        The half list (CSR): row r's partners are rows
+        ``list_index[list_start[r]:list_start[r + 1]]`` (all > r; rows >= n are
+        base spheres n_base - N + row).
+    list_reference : ndarray, shape (n, 2) or (0, 2)
+        Positions of the list's rows when it was built [m] (the skin criterion).
+    list_skin : float
+        The skin it was built with [m] (NaN: no list).
     """
 
     step: int
     time: float
-    positions: np.ndarray
-    velocities: np.ndarray
-    spins: np.ndarray
-    accelerations: np.ndarray
-    angular_accelerations: np.ndarray
-    previous_accelerations: np.ndarray
-    previous_angular_accelerations: np.ndarray
+    positions: np.ndarray = _array_field("float")
+    velocities: np.ndarray = _array_field("float")
+    spins: np.ndarray = _array_field("float")
+    accelerations: np.ndarray = _array_field("float")
+    angular_accelerations: np.ndarray = _array_field("float")
+    previous_accelerations: np.ndarray = _array_field("float")
+    previous_angular_accelerations: np.ndarray = _array_field("float")
+    order: np.ndarray = _array_field("int", True)
+    list_start: np.ndarray = _array_field("int", True)
+    list_index: np.ndarray = _array_field("int", True)
+    list_reference: np.ndarray = _array_field("float", True)
+    list_skin: float = float("nan")
 
     def __post_init__(self):
-        for f in ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
-                  "previous_accelerations", "previous_angular_accelerations"):
-            arr = np.array(getattr(self, f), dtype=np.float64, copy=True)
-            arr.setflags(write=False)
-            object.__setattr__(self, f, arr)
+        for f in dataclasses.fields(self):
+            if "dtype" in f.metadata:
+                value = getattr(self, f.name)
+                arr = np.array(np.zeros(0) if value is None else value, dtype=f.metadata["dtype"],
+                               copy=True)
+                arr.setflags(write=False)
+                object.__setattr__(self, f.name, arr)
+        object.__setattr__(self, "step", int(self.step))
+        object.__setattr__(self, "time", float(self.time))
+        object.__setattr__(self, "list_skin", float(self.list_skin))
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @property
+    def has_list(self) -> bool:
+        """Whether the state carries a neighbour list."""
+        n = len(self.positions)
+        return (self.order.shape == (n,) and self.list_start.shape == (n + 1,)
+                and self.list_reference.shape == (n, 2) and np.isfinite(self.list_skin))
+
+    def without_list(self) -> "State":
+        """The same state with no neighbour list (the next step builds one)."""
+        return dataclasses.replace(self, order=None, list_start=None, list_index=None,
+                                   list_reference=None, list_skin=float("nan"))
+
+
+#: the per-sphere fields of a State, in the user's order
+SPHERE_FIELDS = ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
+                 "previous_accelerations", "previous_angular_accelerations")
+_KERNEL_NAMES = ("pos", "vel", "spin", "acc", "ang", "accp", "angp")
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,7 +144,7 @@ class Arrays:
     @classmethod
     def of(cls, scene: Scene) -> "Arrays":
         radii = np.concatenate([scene.radii, scene.base_radii])
-        m = contact.sphere_mass(scene.material.rho, scene.radii)
+        m = scene.masses
         inv_m = np.concatenate([1.0 / m, np.zeros(scene.n_base)])
         inv_I = np.concatenate([1.0 / contact.sphere_inertia(m, scene.radii),
                                 np.zeros(scene.n_base)])
@@ -106,34 +161,58 @@ def _check_geometry(scene: Scene):
                          "(twice the largest interaction range 2 R_max + skin)")
 
 
-def _params(scene: Scene, dt: float):
+def params(scene: Scene, dt: float) -> Params:
+    """The kernel's constants for ``scene`` at step ``dt`` [s] (0: forces only)."""
     g = scene.gravity_vector
     mat = scene.material
-    return dict(length=scene.length, dt=dt, gx=float(g[0]), gy=float(g[1]), Y=mat.Y, nu=mat.nu,
-                A=float(mat.A) if scene.damping else 0.0, mu=scene.mu, gamma_t=scene.gamma_t,
-                skin=scene.skin, max_overlap=scene.max_overlap)
+    return Params(n=scene.n, length=float(scene.length), dt=float(dt), gx=float(g[0]),
+                  gy=float(g[1]), Y=float(mat.Y), nu=float(mat.nu),
+                  A=float(mat.A) if scene.damping else 0.0, mu=float(scene.mu),
+                  gamma_t=float(scene.gamma_t), skin=float(scene.skin),
+                  max_overlap=float(scene.max_overlap),
+                  max_rows=4 * (scene.n + scene.n_base) + 16,
+                  y_floor=float(scene.base_positions[:, 1].min()) if scene.n_base
+                  else -np.inf)
 
 
-def _max_rows(scene: Scene) -> int:
-    return 4 * (scene.n + scene.n_base) + 16
+def _kernel(scene, arrays, state, capacity=None):
+    """The kernel record of a state (list order if it has a list) and the list storage."""
+    n = scene.n
+    if state.has_list and state.list_skin == scene.skin:
+        order = state.order.copy()
+        start = state.list_start.copy()
+        ref = state.list_reference.copy()
+        cap = max(int(capacity or 0), int(1.25 * state.list_index.size) + 16)
+        nbr = np.empty(cap, dtype=np.int64)
+        nbr[:state.list_index.size] = state.list_index
+        built = True
+    else:
+        order = np.arange(n)
+        start = np.zeros(n + 1, dtype=np.int64)
+        ref = np.zeros((n, 2))
+        nbr = np.empty(int(capacity) if capacity else 8 * (n + scene.n_base) + 16,
+                       dtype=np.int64)
+        built = False
+    mob = {name: np.ascontiguousarray(getattr(state, f)[order])
+           for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS)}
+    mob["pos"] = np.concatenate([mob["pos"], arrays.base_positions])
+    radii = np.concatenate([arrays.radii[:n][order], arrays.radii[n:]])
+    k = Kernel(radii=radii, inv_m=arrays.inv_mass[:n][order],
+               inv_I=arrays.inv_inertia[:n][order], order=order, ref=ref, start=start, **mob)
+    return k, nbr, built
 
 
-def _pad(mobile, N, tail=None):
-    """A kernel array of N rows: the mobile rows, then ``tail`` (the base) or zeros."""
-    out = np.zeros((N,) + np.shape(mobile)[1:])
-    out[: len(mobile)] = mobile
-    if tail is not None:
-        out[len(mobile):] = tail
-    return out
-
-
-def _full(scene, arrays, state):
-    """Kernel arrays (N rows; the base at rest) from a state."""
-    N = scene.n + scene.n_base
-    pos = _pad(state.positions, N, arrays.base_positions)
-    return (pos,) + tuple(_pad(a, N) for a in (
-        state.velocities, state.spins, state.accelerations, state.angular_accelerations,
-        state.previous_accelerations, state.previous_angular_accelerations))
+def _state(k, nbr, scene, step, time, count):
+    """A State (user order) from a kernel record."""
+    n = scene.n
+    user = {}
+    for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS):
+        a = getattr(k, name)[:n]
+        out = np.empty_like(a)
+        out[k.order] = a
+        user[f] = out
+    return State(step=step, time=time, order=k.order, list_start=k.start,
+                 list_index=nbr[:count], list_reference=k.ref, list_skin=scene.skin, **user)
 
 
 def _flags(scene):
@@ -141,78 +220,115 @@ def _flags(scene):
 
 
 def initial_state(scene: Scene) -> State:
-    """The state at t = 0: the scene's positions, velocities and spins, with their forces."""
+    """The state at t = 0: the scene's positions, velocities and spins, with their forces
+    and a neighbour list."""
     _check_geometry(scene)
-    arrays = Arrays.of(scene)
     n = scene.n
-    N = n + scene.n_base
-    p = _params(scene, 0.0)
-    pos = _pad(scene.positions, N, arrays.base_positions)
-    vel, spin = _pad(scene.velocities, N), _pad(scene.spins, N)
-    start = np.empty(n + 1, dtype=np.int64)
-    nbr = np.empty(8 * N + 16, dtype=np.int64)
-    while True:
-        count = build_verlet(pos, arrays.radii, n, scene.length, scene.skin, _max_rows(scene),
-                             start, nbr)
-        if count <= nbr.size:
-            break
-        nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
-    force = np.empty((N, 2))
-    torque = np.empty(N)
-    st, bi, bj, worst = make_forces(*_flags(scene))(
-        pos, vel, spin, arrays.radii, n, p["length"], p["Y"], p["nu"], p["A"], p["mu"],
-        p["gamma_t"], p["max_overlap"], start, nbr, force, torque, 0.0)
-    if st != OK:
-        raise ValueError(f"positions are invalid: spheres {bi} and {bj} overlap by "
+    zeros = np.zeros((n, 2))
+    st = State(step=0, time=0.0, positions=scene.positions, velocities=scene.velocities,
+               spins=scene.spins, accelerations=zeros, angular_accelerations=np.zeros(n),
+               previous_accelerations=zeros, previous_angular_accelerations=np.zeros(n))
+    k, nbr, built = _kernel(scene, Arrays.of(scene), st)
+    status, _, _, nbr, _, bi, bj, worst = make_advance(*_flags(scene))(
+        k, params(scene, 0.0), nbr, built, 0)
+    if status != OK:
+        i, j = (int(k.order[bi]), int(k.order[bj]) if bj < n else int(bj))
+        raise InputError(f"positions are invalid: spheres {i} and {j} overlap by "
                          f"{worst:.3g} of the smaller radius (max_overlap = {scene.max_overlap})")
-    acc = force[:n] * arrays.inv_mass[:n, None] + np.array([p["gx"], p["gy"]])
-    ang = torque[:n] * arrays.inv_inertia[:n] if scene.rotation else np.zeros(n)
-    return State(step=0, time=0.0, positions=pos[:n], velocities=vel[:n], spins=spin[:n],
-                 accelerations=acc, angular_accelerations=ang, previous_accelerations=acc,
-                 previous_angular_accelerations=ang)
+    k.accp[:] = k.acc
+    k.angp[:] = k.ang
+    return _state(k, nbr, scene, 0, 0.0, int(k.start[n]))
+
+
+def contact_forces(scene: Scene, positions, velocities=None, spins=None, *,
+                   capacity: int | None = None, stats: dict | None = None):
+    """Contact forces [N] (n, 2) and torques [N m] (n,) on the mobile spheres, in the
+    user's order, at the given positions, velocities and spins (default the scene's):
+    the kernel's force routine on a freshly built list, without the onset correction.
+    ``capacity`` is the initial list storage (it grows as needed; ``stats`` receives
+    ``capacity``, the final one, and ``max_compression``)."""
+    sc = scene.replace(positions=positions,
+                       velocities=scene.velocities if velocities is None else velocities,
+                       spins=scene.spins if spins is None else spins)
+    n = sc.n
+    zeros = np.zeros((n, 2))
+    st = State(step=0, time=0.0, positions=sc.positions, velocities=sc.velocities,
+               spins=sc.spins, accelerations=zeros, angular_accelerations=np.zeros(n),
+               previous_accelerations=zeros, previous_angular_accelerations=np.zeros(n))
+    arrays = Arrays.of(sc)
+    k, nbr, built = _kernel(sc, arrays, st, capacity)
+    p = params(sc, 0.0)._replace(gx=0.0, gy=0.0, max_overlap=np.inf)
+    _, _, _, nbr, _, _, _, worst = make_advance(*_flags(sc))(k, p, nbr, built, 0)
+    if stats is not None:
+        stats.update(capacity=int(nbr.size), max_compression=float(worst))
+    force, torque = np.empty((n, 2)), np.empty(n)
+    force[k.order] = k.acc / k.inv_m[:, None]
+    torque[k.order] = k.ang / k.inv_I if sc.rotation else 0.0
+    return force, torque
+
+
+def _sphere_name(k, row, n):
+    if row < 0:
+        return None
+    return int(k.order[row]) if row < n else f"base {int(row) - n}"
 
 
 def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Arrays | None = None,
-            nbr_capacity: int | None = None, stats: dict | None = None) -> State:
+            nbr_capacity: int | None = None, stats: dict | None = None,
+            threads: int = 1) -> State:
     """The state ``nsteps`` steps of size ``dt`` [s] after ``state`` (a new object).
 
     Raises :class:`SimulationError` on an overlap beyond ``scene.max_overlap``
-    of the smaller radius or a non-finite state (``state`` stays valid).
+    of the smaller radius, a sphere that moved more than ``max_overlap`` of its
+    radius in one step (tunnelling), a sphere below the lowest base centre, or a
+    non-finite state; its ``state`` is ``state`` (the last good one, unchanged),
+    its ``failed_state`` the state of the failed step, and its ``failure`` a dict
+    (``what``, ``step``, ``time``, ``sphere``, ``partner``, ``message``).
     ``stats``, if given, receives ``n_builds`` (neighbour-list builds),
-    ``capacity`` (its final size), ``max_displacement`` [m] (largest move of a
+    ``capacity`` (the list's storage), ``max_displacement`` [m] (largest move of a
     sphere between two builds) and ``max_compression`` (largest xi / min(R_i, R_j)).
+    ``nbr_capacity`` sets the initial storage of a list built in this call (it
+    grows as needed). ``threads >= 2`` uses the parallel kernel (numba threads;
+    bit-reproducible for a fixed count, equal to the serial kernel to rounding).
     """
     dt = check.positive("dt", dt)
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 0:
-        raise ValueError(f"nsteps = {nsteps!r} is invalid: must be an integer >= 0")
+        raise InputError(f"nsteps = {nsteps!r} is invalid: must be an integer >= 0")
     nsteps = int(nsteps)
+    threads = int(threads)
     arrays = Arrays.of(scene) if arrays is None else arrays
-    pos, vel, spin, acc, ang, accp, angp = _full(scene, arrays, state)
-    p = _params(scene, dt)
-    N = pos.shape[0]
-    nbr = np.empty(int(nbr_capacity) if nbr_capacity else 8 * N + 16, dtype=np.int64)
-    status, done, n_builds, nbr, max_disp, bi, bj, worst = make_advance(*_flags(scene))(
-        pos, vel, spin, acc, ang, accp, angp, arrays.radii, arrays.inv_mass, arrays.inv_inertia, scene.n,
-        p["length"], dt, p["gx"], p["gy"], p["Y"], p["nu"], p["A"], p["mu"], p["gamma_t"],
-        p["skin"], p["max_overlap"], _max_rows(scene), nsteps, nbr)
+    n = scene.n
+    k, nbr, built = _kernel(scene, arrays, state, nbr_capacity)
+    status, done, n_builds, nbr, max_disp, bi, bj, worst = make_advance(
+        *_flags(scene), threads)(k, params(scene, dt), nbr, built, nsteps)
     if stats is not None:
         stats.update(n_builds=int(n_builds), capacity=int(nbr.size),
                      max_displacement=float(max_disp), max_compression=float(worst))
-    n = scene.n
-    rest = dict(velocities=vel[:n], spins=spin[:n], accelerations=acc[:n],
-                angular_accelerations=ang[:n], previous_accelerations=accp[:n],
-                previous_angular_accelerations=angp[:n])
+    count = int(k.start[n])
+    if nsteps == 0:  # nothing to do (the call compiled or loaded the kernel)
+        return state
     if status != OK:
+        step = state.step + done
         t_fail = state.time + done * dt
-        what = (f"spheres {bi} and {bj} overlap by {worst:.3g} of the smaller radius "
-                f"(max_overlap = {scene.max_overlap})" if status == OVERLAP
-                else f"sphere {bi} has a non-finite position, velocity or spin")
-        err = SimulationError(f"{STATUS[status]} at t = {t_fail:.6g} s (step {state.step + done}):"
-                              f" {what}; dt = {dt:.3g} s is probably too large")
-        err.failed_state = State(step=state.step + done, time=t_fail, positions=pos[:n], **rest)
+        i, j = _sphere_name(k, bi, n), _sphere_name(k, bj, n)
+        if status == OVERLAP:
+            what = (f"spheres {i} and {j} overlap by {worst:.3g} of the smaller radius "
+                    f"(max_overlap = {scene.max_overlap})")
+        elif status == TUNNEL:
+            what = (f"sphere {i} moved more than max_overlap = {scene.max_overlap} of its "
+                    "radius in one step (it could pass through another)")
+        elif status == BELOW_BASE:
+            what = f"sphere {i} fell below the base"
+        else:
+            what = f"sphere {i} has a non-finite position, velocity or spin"
+        msg = (f"{STATUS[status]} at t = {t_fail:.6g} s (step {step}): {what}; "
+               f"dt = {dt:.3g} s is probably too large")
+        err = SimulationError(msg, state=state, failure={
+            "what": STATUS[status], "step": step, "time": t_fail, "sphere": i,
+            "partner": j, "dt": dt, "max_compression": float(worst), "message": msg})
+        err.failed_state = _state(k, nbr, scene, step, t_fail, min(count, nbr.size))
         raise err
-    return State(step=state.step + nsteps, time=(state.step + nsteps) * dt, positions=pos[:n],
-                 **rest)
+    return _state(k, nbr, scene, state.step + nsteps, (state.step + nsteps) * dt, count)
 
 
 # --- time step ------------------------------------------------------------------------
@@ -279,7 +395,7 @@ def resolve_timestep(scene: Scene, dt: float | None = None, *, force: bool = Fal
 # --- energies (for tests and the time series) --------------------------------------------
 def kinetic_energy(scene: Scene, state: State) -> tuple[float, float]:
     """Translational and rotational kinetic energy of the mobile spheres [J]."""
-    m = contact.sphere_mass(scene.material.rho, scene.radii)
+    m = scene.masses
     trans = 0.5 * float(np.sum(m * np.sum(state.velocities**2, axis=1)))
     rot = 0.5 * float(np.sum(contact.sphere_inertia(m, scene.radii) * state.spins**2))
     return trans, rot
@@ -309,7 +425,7 @@ def elastic_energy(scene: Scene, state: State) -> float:
 
 def total_energy(scene: Scene, state: State) -> float:
     """Kinetic + Hertz + gravitational energy [J] (gravity potential -m g.r)."""
-    m = contact.sphere_mass(scene.material.rho, scene.radii)
+    m = scene.masses
     trans, rot = kinetic_energy(scene, state)
     grav = -float(np.sum(m * (state.positions @ scene.gravity_vector)))
     return trans + rot + elastic_energy(scene, state) + grav
