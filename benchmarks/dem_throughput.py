@@ -1,28 +1,36 @@
-"""DEM throughput: collide's numba kernel against LAMMPS on the same chute, one core.
+"""DEM throughput: collide's numba kernel against LAMMPS on the same chute, per core.
 
 Usage::
 
-    OMP_NUM_THREADS=1 python benchmarks/dem_throughput.py [--sizes 1000 4000 16000]
-        [--steps 20000] [--repeats 3] [--no-lammps] [--json out.json]
+    OMP_NUM_THREADS=1 python benchmarks/dem_throughput.py [--sizes 1000 4000 16000 64000]
+        [--collide-only 1000000] [--steps 20000] [--repeats 3] [--threads 2]
+        [--no-lammps] [--json out.json]
 
-For each size N the paper's chute (``chute_scene``, Table I, slope 15 degrees,
-length 10 m per 1000 spheres, so the flow depth stays the same) is first
-released and settled with collide for ``--settle`` simulated seconds, so both
-engines time the same dense, flowing state. Then the same scene runs for the
-same number of steps at the same dt:
+The paper's chute (``chute_scene``, Table I, slope 15 degrees, 1000 spheres on
+10 m) is released and settled with collide for ``--settle`` simulated seconds
+(dense, flowing). Wider chutes of the same depth are that settled chute tiled
+along the flow, k copies side by side (N = 1000 k, length 10 k m, the base tiled
+with it): every size times the same dense flowing state. Each engine then runs
+the same number of steps at the same dt:
 
-- collide: ``collide.dem.advance`` (after a warm-up call; compile time is
-  measured apart, in a fresh process with an empty numba cache);
+- collide: ``collide.dem.advance`` from a state that carries its neighbour list
+  (after a warm-up call), serial and with ``--threads`` numba threads;
 - LAMMPS: the deck of ``collide.export.lammps(scene, folder)`` (``pair_style
   granular``, ``hertz/material``, ``damping viscoelastic`` with eta_n0 per size
   class, ``tangential linear_nohistory``, ``limit_damping``, ``fix nve/sphere``,
-  ``fix enforce2d``), serial ``lmp``, timed by its ``Loop time``.
+  ``fix enforce2d``), serial ``lmp``, timed by its ``Loop time`` (times its
+  "% CPU use" for CPU time). LAMMPS at its best: the first round tries the
+  neighbour skin at 0.5x, 1x and 2x the scene's (``neighbor``), ``atom_modify
+  sort`` every 100 and 1000 steps, and ``newton on``/``off``, and keeps the
+  fastest for the timed rounds (printed and in the JSON).
 
-Speeds are mobile-sphere steps per second (the base spheres, about 10 % more
-atoms, are not integrated by either engine), in wall time and in CPU time
-(ours: ``time.process_time``; LAMMPS: ``Loop time`` times its "% CPU use"):
-on a shared machine the CPU-time ratio is the fairer one. The best of
-``--repeats`` runs counts for each engine. Timings are printed, never asserted.
+Rounds are interleaved (collide serial, collide threads, LAMMPS, then again), and
+the median of ``--repeats`` rounds counts. Speeds are mobile-sphere steps per CPU
+second (``time.process_time``; the base, about 10 % more spheres, is not
+integrated by either engine); with threads, per wall second and per CPU second.
+The machine's load (``/proc/loadavg``) before and after is in the JSON. Timings
+are printed, never asserted. Sizes in ``--collide-only`` run collide only (the
+LAMMPS deck of a million spheres takes longer to write than to time).
 """
 
 from __future__ import annotations
@@ -45,74 +53,142 @@ _COMPILE_SNIPPET = """
 import time
 t0 = time.perf_counter()
 from collide.dem import chute_scene, initial_state, advance, suggest_timestep
-s = chute_scene(n_particles=200, length=2.0)
-st = initial_state(s)
+s = chute_scene()
 t1 = time.perf_counter()
+st = initial_state(s)
 advance(s, st, 1, suggest_timestep(s))
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """
 
 
+def loadavg() -> str:
+    try:
+        return Path("/proc/loadavg").read_text().strip()
+    except OSError:
+        return "unknown"
+
+
 def compile_times() -> dict:
-    """Seconds for the first step of a fresh process: cold (empty numba cache) and cached."""
+    """Seconds from import to the first step of the default scene in a fresh process:
+    cold (empty numba cache) and cached, wall and the child's CPU time."""
+    import resource
+
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for label in ("cold", "cached"):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             res = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env,
                                  capture_output=True, text=True, check=True)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             setup, first = map(float, res.stdout.split())
-            out[label] = {"import_and_setup_s": setup, "first_step_s": first}
+            out[label] = {"import_s": setup, "first_step_s": first,
+                          "process_cpu_s": (r1.ru_utime - r0.ru_utime)
+                          + (r1.ru_stime - r0.ru_stime)}
     return out
 
 
-def settled_scene(n: int, settle: float):
-    s = chute_scene(n_particles=n, length=10.0 * n / 1000)
+def settled_base(settle: float):
+    """The 1000-sphere chute after ``settle`` simulated seconds, and dt."""
+    s = chute_scene(n_particles=1000, length=10.0)
     dt = suggest_timestep(s)
     st = advance(s, initial_state(s), int(round(settle / dt)), dt)
-    flowing = s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins, dt=dt)
-    return flowing, dt
+    return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins,
+                     dt=dt), dt
 
 
-def time_collide(scene, dt, steps, repeats):
-    st = initial_state(scene)
-    advance(scene, st, 10, dt)  # warm-up: load the compiled kernel
-    wall, cpu = np.inf, np.inf
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        advance(scene, st, steps, dt)
-        wall = min(wall, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return wall, cpu
+def tiled(scene, copies: int):
+    """``copies`` copies of a chute side by side along the flow (same depth)."""
+    if copies == 1:
+        return scene
+    L = scene.length
+    shift = (np.arange(copies) * L)[:, None, None] * np.array([1.0, 0.0])
+
+    def tile(a):
+        return np.concatenate(a[None] + shift) if a.ndim == 2 else np.tile(a, copies)
+
+    return scene.replace(positions=tile(scene.positions), velocities=np.tile(scene.velocities,
+                         (copies, 1)), spins=np.tile(scene.spins, copies),
+                         radii=np.tile(scene.radii, copies),
+                         base_positions=tile(scene.base_positions),
+                         base_radii=np.tile(scene.base_radii, copies), length=L * copies)
 
 
-def time_lammps(scene, dt, steps, repeats, workdir):
+def state_bytes(state) -> int:
+    return sum(v.nbytes for v in state.as_dict().values() if isinstance(v, np.ndarray))
+
+
+def kernel_bytes(scene, state, threads) -> int:
+    """Bytes of the kernel's working arrays in one call (record, list, scratch)."""
+    from collide.dem.simulate import Arrays, _kernel
+
+    k, nbr, _ = _kernel(scene, Arrays.of(scene), state)
+    N = scene.n + scene.n_base
+    return sum(a.nbytes for a in k) + nbr.nbytes + 3 * N * 8 * (1 + threads)
+
+
+def time_collide(scene, st, dt, steps, threads):
+    c0, t0 = time.process_time(), time.perf_counter()
+    advance(scene, st, steps, dt, threads=threads)
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+_LAMMPS_VARIANTS = {
+    "deck": {},
+    "skin x0.5": {"skin": 0.5},
+    "skin x2": {"skin": 2.0},
+    "sort 100": {"sort": 100},
+    "newton off": {"newton": "off"},
+}
+
+
+def _lammps_variant(folder: Path, scene, var: dict):
+    from collide.export.scene_deck import DECK
+
+    deck_path = folder / DECK
+    text = deck_path.read_text()
+    if "skin" in var:
+        text = re.sub(r"^neighbor\s+(\S+) bin", lambda m: f"neighbor        "
+                      f"{float(m.group(1)) * var['skin']:.17g} bin", text, flags=re.M)
+    extra = []
+    if "sort" in var:
+        extra.append(f"atom_modify     sort {var['sort']} "
+                     f"{float(scene.skin + 2 * scene.radii.max()):.17g}")
+    if "newton" in var:
+        extra.append(f"newton          {var['newton']}")
+    if extra:  # before read_data
+        text = re.sub(r"^read_data", "\n".join(extra) + "\nread_data", text, count=1, flags=re.M)
+    deck_path.write_text(text)
+
+
+def time_lammps(scene, dt, steps, workdir, variant="deck"):
     from collide.export import lammps, run_lammps
 
     s = scene.replace(output_interval=steps * dt)  # dumps at the start and the end only
-    wall, cpu, info = np.inf, np.inf, None
-    for k in range(repeats):
-        exp = lammps(s, Path(workdir) / f"n{scene.n}", duration=steps * dt, dt=dt)
-        if k == 0:
-            info = {"dt": exp.dt, "n_steps": exp.n_steps, "size_classes": exp.n_classes,
-                    "A_error": exp.a_error}
-        run = run_lammps(exp.folder)
-        if run.steps != exp.n_steps:
-            raise RuntimeError(f"LAMMPS ran {run.steps} steps, expected {exp.n_steps}")
-        use = re.search(r"([\d.]+)% CPU use", run.log)
-        wall = min(wall, run.loop_time)
-        cpu = min(cpu, run.loop_time * (float(use.group(1)) / 100 if use else 1.0))
-    return wall, cpu, info
+    exp = lammps(s, Path(workdir) / f"n{scene.n}", duration=steps * dt, dt=dt)
+    _lammps_variant(exp.folder, scene, _LAMMPS_VARIANTS[variant])
+    run = run_lammps(exp.folder)
+    if run.steps != exp.n_steps:
+        raise RuntimeError(f"LAMMPS ran {run.steps} steps, expected {exp.n_steps}")
+    use = re.search(r"([\d.]+)% CPU use", run.log)
+    info = {"dt": exp.dt, "n_steps": exp.n_steps, "size_classes": exp.n_classes,
+            "A_error": exp.a_error}
+    return run.loop_time, run.loop_time * (float(use.group(1)) / 100 if use else 1.0), info
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--sizes", type=int, nargs="+", default=[1000, 4000, 16000])
+    p.add_argument("--sizes", type=int, nargs="+", default=[1000, 4000, 16000, 64000],
+                   help="multiples of 1000, timed for collide and LAMMPS")
+    p.add_argument("--collide-only", type=int, nargs="*", default=[],
+                   help="multiples of 1000, timed for collide only")
     p.add_argument("--steps", type=int, default=20000, help="steps at N = 1000 (fewer for "
-                   "larger N, the same particle-steps)")
+                   "larger N: the same sphere-steps, at least 100)")
     p.add_argument("--settle", type=float, default=0.5, help="simulated seconds of settling")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--threads", type=int, default=2, help="threads of the parallel kernel "
+                   "(0: serial only)")
     p.add_argument("--no-lammps", action="store_true")
     p.add_argument("--no-compile", action="store_true", help="skip the compile-time measurement")
     p.add_argument("--json", default=None, help="also write the results here")
@@ -121,43 +197,83 @@ def main(argv=None):
     from collide.export import find_lmp
 
     use_lammps = not args.no_lammps and find_lmp() is not None
-    results = {"omp_num_threads": os.environ.get("OMP_NUM_THREADS"), "sizes": []}
+    results = {"omp_num_threads": os.environ.get("OMP_NUM_THREADS"), "load_before": loadavg(),
+               "cpus": os.cpu_count(), "sizes": []}
     if not args.no_compile:
-        results["compile"] = compile_times()
-        c = results["compile"]
+        results["compile"] = c = compile_times()
         for k in ("cold", "cached"):
-            print(f"compile ({k}{', empty numba cache' if k == 'cold' else ''}): import + scene + "
-                  f"initial forces {c[k]['import_and_setup_s']:.2f} s, first step "
-                  f"{c[k]['first_step_s']:.2f} s")
-    print("particle-steps per second (mobile spheres), wall time | CPU time")
-    print(f"{'N':>6} {'steps':>7} {'dt [s]':>10} {'collide':>9} {'LAMMPS':>9} {'ratio':>6} | "
-          f"{'collide':>9} {'LAMMPS':>9} {'ratio':>6}  size classes, A error")
+            print(f"compile ({k}{', empty numba cache' if k == 'cold' else ''}): import "
+                  f"{c[k]['import_s']:.2f} s, scene + list + forces + first step "
+                  f"{c[k]['first_step_s']:.2f} s (process CPU {c[k]['process_cpu_s']:.2f} s)",
+                  flush=True)
+    base, dt = settled_base(args.settle)
+    print(f"settled 1000-sphere chute, dt = {dt:.4g} s; load {loadavg()}", flush=True)
+    hdr = (f"{'N':>8} {'steps':>6} | {'collide':>9} {'LAMMPS':>9} {'ratio':>6} | "
+           f"{'threads':>9} {'wall x':>6} {'cpu':>9} | bytes/sphere")
+    print("mobile-sphere steps per CPU second (medians); threads: per wall second, "
+          "speed-up over serial wall, per CPU second\n" + hdr, flush=True)
+    sizes = [(n, True) for n in args.sizes] + [(n, False) for n in args.collide_only]
     with tempfile.TemporaryDirectory() as work:
-        for n in args.sizes:
-            steps = max(200, int(args.steps * 1000 / n))
-            scene, dt = settled_scene(n, args.settle)
-            ours, ours_cpu = time_collide(scene, dt, steps, args.repeats)
-            row = {"n": n, "n_base": scene.n_base, "steps": steps, "dt": dt,
-                   "collide_s": ours, "collide_cpu_s": ours_cpu,
-                   "collide_particle_steps_per_s": n * steps / ours,
-                   "collide_particle_steps_per_cpu_s": n * steps / ours_cpu}
-            line = (f"{n:>6} {steps:>7} {dt:>10.3e} {n * steps / ours:>9.3g} ")
-            if use_lammps:
-                theirs, theirs_cpu, info = time_lammps(scene, dt, steps, args.repeats, work)
-                row.update(lammps_s=theirs, lammps_cpu_s=theirs_cpu,
-                           lammps_particle_steps_per_s=n * steps / theirs,
-                           lammps_particle_steps_per_cpu_s=n * steps / theirs_cpu,
-                           ratio=theirs / ours, ratio_cpu=theirs_cpu / ours_cpu, lammps=info)
-                line += (f"{n * steps / theirs:>9.3g} {theirs / ours:>6.2f} | "
-                         f"{n * steps / ours_cpu:>9.3g} {n * steps / theirs_cpu:>9.3g} "
-                         f"{theirs_cpu / ours_cpu:>6.2f}  {info['size_classes']}, "
-                         f"{info['A_error']:.1e}")
+        for n, with_lammps in sizes:
+            scene = tiled(base, n // 1000)
+            steps = max(100, int(args.steps * 1000 / n))
+            st = initial_state(scene)
+            st = advance(scene, st, 10, dt)  # warm-up; the state carries its list
+            if args.threads >= 2:
+                advance(scene, st, 2, dt, threads=args.threads)
+            row = {"n": scene.n, "n_base": scene.n_base, "steps": steps, "dt": dt,
+                   "state_bytes_per_sphere": state_bytes(st) / scene.n,
+                   "kernel_bytes_per_sphere": kernel_bytes(scene, st, max(args.threads, 1))
+                   / scene.n, "load": loadavg()}
+            serial, par, lam = [], [], []
+            variant = "deck"
+            if use_lammps and with_lammps:  # LAMMPS at its best: try the settings once
+                trial = {}
+                for v in _LAMMPS_VARIANTS:
+                    trial[v] = time_lammps(scene, dt, max(50, steps // 4), work, v)[1]
+                variant = min(trial, key=trial.get)
+                row["lammps_variants_cpu_s"] = trial
+                row["lammps_variant"] = variant
+            for _ in range(args.repeats):
+                serial.append(time_collide(scene, st, dt, steps, 1))
+                if args.threads >= 2:
+                    par.append(time_collide(scene, st, dt, steps, args.threads))
+                if use_lammps and with_lammps:
+                    wall, cpu, info = time_lammps(scene, dt, steps, work, variant)
+                    lam.append((wall, cpu))
+                    row["lammps"] = info
+            rate = lambda t: scene.n * steps / t  # noqa: E731
+            ser_cpu = float(np.median([c for _, c in serial]))
+            ser_wall = float(np.median([w for w, _ in serial]))
+            row.update(collide_cpu_s=ser_cpu, collide_wall_s=ser_wall,
+                       collide_rate_cpu=rate(ser_cpu), collide_rate_wall=rate(ser_wall),
+                       collide_cpu_s_all=[c for _, c in serial])
+            line = f"{scene.n:>8} {steps:>6} | {rate(ser_cpu):>9.3g} "
+            if lam:
+                lam_cpu = float(np.median([c for _, c in lam]))
+                row.update(lammps_cpu_s=lam_cpu, lammps_rate_cpu=rate(lam_cpu),
+                           ratio_cpu=lam_cpu / ser_cpu, lammps_cpu_s_all=[c for _, c in lam])
+                line += f"{rate(lam_cpu):>9.3g} {lam_cpu / ser_cpu:>6.2f} | "
             else:
-                line += f"{'-':>9} {'-':>6} | {n * steps / ours_cpu:>9.3g}"
+                line += f"{'-':>9} {'-':>6} | "
+            if par:
+                pw = float(np.median([w for w, _ in par]))
+                pc = float(np.median([c for _, c in par]))
+                row.update(threads=args.threads, parallel_wall_s=pw, parallel_cpu_s=pc,
+                           parallel_rate_wall=rate(pw), parallel_rate_cpu=rate(pc),
+                           parallel_speedup_wall=ser_wall / pw)
+                line += f"{rate(pw):>9.3g} {ser_wall / pw:>6.2f} {rate(pc):>9.3g} | "
+            else:
+                line += f"{'-':>9} {'-':>6} {'-':>9} | "
+            line += (f"{row['state_bytes_per_sphere']:.0f} state, "
+                     f"{row['kernel_bytes_per_sphere']:.0f} kernel")
+            if lam:
+                line += f"  (LAMMPS: {variant})"
             results["sizes"].append(row)
             print(line, flush=True)
-    if not use_lammps:
-        print("LAMMPS (lmp) not found or disabled: only collide was timed")
+            if args.json:
+                Path(args.json).write_text(json.dumps(results, indent=1))
+    results["load_after"] = loadavg()
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return results

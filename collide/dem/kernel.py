@@ -248,16 +248,40 @@ def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
 
 
 @numba.njit(inline="always")
-def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
-    """First kick, drift and velocity prediction of spheres lo..hi-1.
+def _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
+    """For spheres lo..hi-1: the second kick of the last step (if ``kick``: the
+    accelerations from ``forces`` (T, N, 3), summed over its first axis in order),
+    then the first kick, drift and velocity prediction of the next.
 
-    Returns (largest squared move since the build, a failing sphere or -1, its status)."""
+    Returns (largest squared move since the build, a failing sphere or -1, its status,
+    a sphere whose kicked velocity or spin is not finite or -1)."""
     pos, vel, acc, accp = k.pos, k.vel, k.acc, k.accp
     dt = p.dt
+    T = forces.shape[0]
     d2max = 0.0
     bad = -1
     why = OK
+    kbad = -1
     for i in range(lo, hi):
+        if kick:
+            f0 = forces[0, i, 0]
+            f1 = forces[0, i, 1]
+            f2 = forces[0, i, 2]
+            for u in range(1, T):
+                f0 += forces[u, i, 0]
+                f1 += forces[u, i, 1]
+                f2 += forces[u, i, 2]
+            a0 = f0 * k.inv_m[i] + p.gx
+            a1 = f1 * k.inv_m[i] + p.gy
+            acc[i, 0] = a0
+            acc[i, 1] = a1
+            vel[i, 0] += h * a0
+            vel[i, 1] += h * a1
+            if rotation:
+                k.ang[i] = f2 * k.inv_I[i]
+                k.spin[i] += h * k.ang[i]
+            if not (abs(vel[i, 0]) + abs(vel[i, 1]) + abs(k.spin[i]) < np.inf) and kbad < 0:
+                kbad = i
         vx = vel[i, 0] + h * acc[i, 0]
         vy = vel[i, 1] + h * acc[i, 1]
         vel[i, 0] = vx
@@ -291,27 +315,53 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
         elif pos[i, 1] < p.y_floor and bad < 0:
             bad = i
             why = BELOW_BASE
-    return d2max, bad, why
+    return d2max, bad, why, kbad
 
 
 @numba.njit(inline="always")
-def _kick(k, p, lo, hi, f, h, rotation):
-    """Accelerations from the forces ``f`` (N, 3) and the second kick of lo..hi-1;
-    returns a sphere with a non-finite velocity or spin, or -1."""
+def _kick(k, p, lo, hi, forces, h, rotation):
+    """The second kick alone (the last step of a call); returns a sphere with a
+    non-finite velocity or spin, or -1."""
+    T = forces.shape[0]
     bad = -1
     for i in range(lo, hi):
-        a0 = f[i, 0] * k.inv_m[i] + p.gx
-        a1 = f[i, 1] * k.inv_m[i] + p.gy
+        f0 = forces[0, i, 0]
+        f1 = forces[0, i, 1]
+        f2 = forces[0, i, 2]
+        for u in range(1, T):
+            f0 += forces[u, i, 0]
+            f1 += forces[u, i, 1]
+            f2 += forces[u, i, 2]
+        a0 = f0 * k.inv_m[i] + p.gx
+        a1 = f1 * k.inv_m[i] + p.gy
         k.acc[i, 0] = a0
         k.acc[i, 1] = a1
         k.vel[i, 0] += h * a0
         k.vel[i, 1] += h * a1
         if rotation:
-            k.ang[i] = f[i, 2] * k.inv_I[i]
+            k.ang[i] = f2 * k.inv_I[i]
             k.spin[i] += h * k.ang[i]
         if not (abs(k.vel[i, 0]) + abs(k.vel[i, 1]) + abs(k.spin[i]) < np.inf) and bad < 0:
             bad = i
     return bad
+
+
+# parfor regions call these as opaque functions (the bodies inlined into prange gave
+# wrong forces with numba 0.68); each one works on one strip
+@numba.njit(fastmath=_FASTMATH, cache=True)
+def _strip_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
+    out[:, :] = 0.0
+    return _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping)
+
+
+@numba.njit(fastmath=_FASTMATH, cache=True)
+def _strip_kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
+    return _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation)
+
+
+@numba.njit(fastmath=_FASTMATH, cache=True)
+def _strip_kick(k, p, lo, hi, forces, h, rotation):
+    return _kick(k, p, lo, hi, forces, h, rotation)
 
 
 @numba.njit(inline="always")
@@ -354,14 +404,14 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     T = max(threads, 1)
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
-    acc_f = np.zeros((T, N, 3))
-    f = acc_f[0]
+    forces = np.zeros((T, N, 3))  # T accumulators (one per strip), summed in order
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
         bounds[t] = (t * n) // T
     st_t = np.zeros(T, dtype=np.int64)
     bi_t = np.zeros(T, dtype=np.int64)
     bj_t = np.zeros(T, dtype=np.int64)
+    kb_t = np.zeros(T, dtype=np.int64)
     wv_t = np.zeros(T)
     d2_t = np.zeros(T)
     lim2 = (0.5 * p.skin) ** 2
@@ -374,21 +424,30 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     done = 0
     need = not built
     for step in range(0 if nsteps == 0 else 1, nsteps + 1):
-        if step > 0:  # kick and drift (nsteps = 0: the forces of the given state only)
+        if step > 0:
+            # the second kick of the step before (none on the first: acc is given),
+            # then the first kick, drift and prediction of this one
+            kick = step > 1
             if threads <= 1:
-                d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
+                d2max, bad, why, kbad = _kick_drift(k, p, 0, n, forces, vp, wp, h, kick,
+                                                    use_vel, rotation)
             else:
                 for t in numba.prange(T):
-                    d2, b, w = _drift(k, p, bounds[t], bounds[t + 1], vp, wp, h, use_vel,
-                                      rotation)
-                    d2_t[t] = d2
-                    bi_t[t] = b
-                    st_t[t] = w
-                d2max, bad, why = 0.0, -1, OK
+                    d2_t[t], bi_t[t], st_t[t], kb_t[t] = _strip_kick_drift(
+                        k, p, bounds[t], bounds[t + 1], forces, vp, wp, h, kick, use_vel,
+                        rotation)
+                d2max, bad, why, kbad = 0.0, -1, OK, -1
                 for t in range(T):
                     d2max = max(d2max, d2_t[t])
                     if bad < 0 and bi_t[t] >= 0:
                         bad, why = bi_t[t], st_t[t]
+                    if kbad < 0 and kb_t[t] >= 0:
+                        kbad = kb_t[t]
+            if kbad >= 0:
+                status = NOT_FINITE
+                bad_i = kbad
+                done = step - 1
+                break
             if bad >= 0:
                 status = why
                 bad_i = bad
@@ -410,58 +469,42 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
                     wp[i] = k.spin[i]
         # forces at the new positions and predicted velocities
         if threads <= 1:
-            f[:, :] = 0.0
-            st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, f, friction, rotation,
-                                          damping)
+            forces[:, :, :] = 0.0
+            st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces[0], friction,
+                                          rotation, damping)
         else:
             for t in numba.prange(T):
-                acc_f[t][:, :] = 0.0
-                s, a, b, w = _pair_forces(k, p, bounds[t], bounds[t + 1], nbr, vp, wp,
-                                          acc_f[t], friction, rotation, damping)
-                st_t[t] = s
-                bi_t[t] = a
-                bj_t[t] = b
-                wv_t[t] = w
+                st_t[t], bi_t[t], bj_t[t], wv_t[t] = _strip_forces(
+                    k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], friction, rotation,
+                    damping)
             st, bi, bj, wv = OK, -1, -1, 0.0
             for t in range(T):
                 wv = max(wv, wv_t[t])
                 if st == OK and st_t[t] != OK:
                     st, bi, bj = st_t[t], bi_t[t], bj_t[t]
-            for t in numba.prange(T):  # fixed-order sum of the accumulators
-                for i in range(bounds[t], bounds[t + 1]):
-                    for c in range(3):
-                        s = acc_f[0][i, c]
-                        for u in range(1, T):
-                            s += acc_f[u][i, c]
-                        f[i, c] = s
         if wv > worst:
             worst = wv
         if st != OK:
             status, bad_i, bad_j = st, bi, bj
             done = step
             break
-        if step == 0:
-            # accelerations of the given state (no kick)
-            for i in range(n):
-                k.acc[i, 0] = f[i, 0] * k.inv_m[i] + p.gx
-                k.acc[i, 1] = f[i, 1] * k.inv_m[i] + p.gy
-                k.ang[i] = f[i, 2] * k.inv_I[i] if rotation else 0.0
-            continue
-        # second kick
+        done = step
+    if status == OK:
+        # the second kick of the last step done (nsteps = 0: the given state's
+        # accelerations, without a kick)
+        hk = h if nsteps > 0 else 0.0
         if threads <= 1:
-            bad = _kick(k, p, 0, n, f, h, rotation)
+            kbad = _kick(k, p, 0, n, forces, hk, rotation)
         else:
             for t in numba.prange(T):
-                bi_t[t] = _kick(k, p, bounds[t], bounds[t + 1], f, h, rotation)
-            bad = -1
+                kb_t[t] = _strip_kick(k, p, bounds[t], bounds[t + 1], forces, hk, rotation)
+            kbad = -1
             for t in range(T):
-                if bad < 0 and bi_t[t] >= 0:
-                    bad = bi_t[t]
-        done = step
-        if bad >= 0:
+                if kbad < 0 and kb_t[t] >= 0:
+                    kbad = kb_t[t]
+        if kbad >= 0:
             status = NOT_FINITE
-            bad_i = bad
-            break
+            bad_i = kbad
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
 
