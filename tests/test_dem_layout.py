@@ -1,0 +1,235 @@
+"""The kernel's layout: the neighbour list carried in the state, the cell order of the
+arrays, the parallel kernel, and the failure checks of every step.
+
+References are independent of the kernel: a brute-force O(N^2) pair list, the same
+run with the spheres numbered differently, the same run with the list rebuilt every
+step (skin 0: the exact contact set at every step), and conservation laws.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from collide.dem import (Scene, SimulationError, State, advance, chute_scene, collision_time,
+                         initial_state, run, suggest_timestep)
+from collide.dem.neighbours import build_list, min_length
+from collide.dem.simulate import Arrays, kinetic_energy
+from collide.materials import material
+
+
+@pytest.fixture(scope="module")
+def flowing():
+    """120 spheres released on a 1.5 m chute and flowing for 0.15 s (dense, touching)."""
+    s = chute_scene(n_particles=120, length=1.5, seed=2)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), 20000, dt)
+    return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
+
+
+def brute_pairs(pos, radii, n, length, skin):
+    """All pairs (i, j), i mobile, j > i, closer than R_i + R_j + skin (minimum image)."""
+    d = pos[None, :, :] - pos[:n, None, :]
+    d[..., 0] -= length * np.round(d[..., 0] / length)
+    close = np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
+    return {(i, j) for i, j in zip(*np.nonzero(close)) if j > i}
+
+
+def listed_pairs(pos, radii, n, length, skin, max_rows):
+    """The pairs of build_list, mapped back to the input's rows."""
+    pos = pos.copy()
+    start = np.empty(n + 1, dtype=np.int64)
+    nbr = np.empty(1, dtype=np.int64)
+    perm, count = build_list(pos, radii, n, length, skin, max_rows, start, nbr, True)
+    nbr = np.empty(count, dtype=np.int64)
+    perm, count2 = build_list(pos, radii, n, length, skin, max_rows, start, nbr, True)
+    assert count2 == count
+    assert sorted(perm) == list(range(n))
+    old = lambda r: int(perm[r]) if r < n else int(r)  # noqa: E731
+    out = set()
+    for i in range(n):
+        row = nbr[start[i]:start[i + 1]]
+        assert np.all(row > i)  # a half list
+        for j in row:
+            a, b = old(i), old(j)
+            out.add((min(a, b), max(a, b)) if b < n else (a, b))
+    return out, pos
+
+
+@pytest.mark.parametrize("length, n, max_rows", [(3.0, 300, 10_000), (3.0, 300, 2),
+                                                 (0.55, 40, 10_000), (0.3, 12, 10_000)])
+def test_list_equals_brute_force(length, n, max_rows):
+    """Random dense spheres (partly overlapping), many cells or few (0.3 m: one column
+    of cells; 0.55 m: two), the rows capped or not: the half list holds exactly the
+    pairs within R_i + R_j + skin, across cell edges and the periodic boundary."""
+    rng = np.random.default_rng(n)
+    radii = np.concatenate([rng.uniform(0.03, 0.06, n), np.full(4, 0.05)])
+    skin = 0.01
+    assert length > min_length(radii.max(), skin)
+    pos = np.column_stack([rng.uniform(-0.2, length + 0.2, n + 4),
+                           rng.uniform(0.0, 0.01 * n / length, n + 4)])  # packing ~0.6
+    pos[n:, 0] %= length  # base spheres lie in [0, length)
+    listed, wrapped = listed_pairs(pos, radii, n, length, skin, max_rows)
+    assert listed == brute_pairs(wrapped, radii, n, length, skin)
+    assert len(listed) > n // 3
+
+
+def test_pairs_at_cell_edges():
+    """Pairs just inside the range, in neighbouring cells across an x edge, a y edge, a
+    corner and the periodic boundary, and one just outside: exactly the inside ones."""
+    r, skin = 0.05, 0.01
+    cut = 2 * r + skin  # = the cell size (all radii equal)
+    length = 10 * cut
+    e = 1e-9
+    pos = np.array([
+        [cut - e, 0.0], [2 * cut - 2 * e, 0.0],                 # across the x edge 1|2
+        [3.5 * cut, cut - e], [3.5 * cut, 2 * cut - 2 * e],     # across a y edge
+        [6 * cut - e, cut - e], [6 * cut + 0.7 * cut - e, cut + 0.7 * cut - e],  # corner
+        [e, 3 * cut], [length - cut + 2 * e, 3 * cut],          # across x = 0
+        [8.2 * cut, 5 * cut], [8.2 * cut + cut + 1e-6, 5 * cut],  # just outside
+        [0.5 * cut, -0.5 * cut]])                               # keeps the grid's bottom
+    n = len(pos)
+    radii = np.full(n, r)
+    listed, wrapped = listed_pairs(pos, radii, n, length, skin, 1000)
+    assert listed == brute_pairs(wrapped, radii, n, length, skin)
+    assert {(0, 1), (2, 3), (4, 5), (6, 7)} <= listed and (8, 9) not in listed
+
+
+def test_state_round_trip_and_chunked_runs(flowing):
+    """A state rebuilt from its dict steps bit-identically, and 3000 steps in three calls
+    are 3000 steps in one (the list travels with the state; it is rebuilt by the skin
+    criterion only)."""
+    s, dt = flowing
+    st = advance(s, initial_state(s), 50, dt)
+    assert st.has_list
+    again = State(**{k: np.array(v) for k, v in st.as_dict().items()})
+    stats = {}
+    one = advance(s, st, 3000, dt, stats=stats)
+    parts = advance(s, advance(s, advance(s, again, 1000, dt), 1500, dt), 500, dt)
+    for f in dataclasses.fields(State):
+        np.testing.assert_array_equal(getattr(one, f.name), getattr(parts, f.name))
+    assert 1 <= stats["n_builds"] < 300  # rebuilt, but far from every step
+    assert {k for k, v in st.as_dict().items()} == {f.name for f in dataclasses.fields(State)}
+
+
+def test_stale_list_misses_no_contact(flowing):
+    """3000 steps of a dense flow with the default skin (a list reused over many steps)
+    equal the same run with skin 0, whose list is rebuilt at every step and holds
+    exactly the touching pairs: any contact missed by a stale list would show."""
+    s, dt = flowing
+    st = initial_state(s)
+    stats_d, stats_0 = {}, {}
+    a = advance(s, st, 3000, dt, stats=stats_d)
+    b = advance(s.replace(skin=0.0), st, 3000, dt, stats=stats_0)
+    assert stats_0["n_builds"] == 3000 and stats_d["n_builds"] < 300
+    scale = float(s.radii.mean())
+    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(a.velocities, b.velocities, rtol=0,
+                               atol=1e-7 * np.abs(b.velocities).max())
+    moved = np.hypot(*(a.positions - st.positions).T)
+    assert np.median(moved) > 2 * s.skin  # the flow rearranged the contacts meanwhile
+
+
+def test_numbering_does_not_change_the_physics(flowing):
+    """The same spheres numbered in a random order: the kernel sorts both by cell, the
+    states come back in each user's order, and the run is the same to rounding
+    (positions to 1e-10 R after 2000 steps; energies and momentum to 1e-12)."""
+    s, dt = flowing
+    perm = np.random.default_rng(5).permutation(s.n)
+    sp = s.replace(positions=s.positions[perm], velocities=s.velocities[perm],
+                   spins=s.spins[perm], radii=s.radii[perm])
+    a = advance(s, initial_state(s), 2000, dt)
+    b = advance(sp, initial_state(sp), 2000, dt)
+    scale = float(s.radii.mean())
+    np.testing.assert_allclose(b.positions, a.positions[perm], rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(b.spins, a.spins[perm], rtol=0,
+                               atol=1e-8 * np.abs(a.spins).max())
+    ka, kb = kinetic_energy(s, a), kinetic_energy(sp, b)
+    np.testing.assert_allclose(kb, ka, rtol=1e-10)
+    m = s.masses
+    np.testing.assert_allclose((sp.masses[:, None] * b.velocities).sum(0),
+                               (m[:, None] * a.velocities).sum(0), rtol=1e-10)
+    assert not np.array_equal(a.order, np.arange(s.n))  # the kernel did reorder
+
+
+def test_parallel_kernel(flowing):
+    """Two threads: equal to the serial kernel to rounding, bit-identical run to run."""
+    s, dt = flowing
+    st = initial_state(s)
+    a1 = advance(s, st, 1000, dt, threads=2)
+    a2 = advance(s, st, 1000, dt, threads=2)
+    b = advance(s, st, 1000, dt)
+    for f in ("positions", "velocities", "spins", "list_index"):
+        np.testing.assert_array_equal(getattr(a1, f), getattr(a2, f))
+    np.testing.assert_allclose(a1.positions, b.positions, rtol=0,
+                               atol=1e-11 * float(s.radii.mean()))
+
+
+def test_parallel_kernel_conserves_momentum():
+    """Damping, friction, no gravity, no base, two threads: linear and angular momentum
+    conserved to rounding (Newton's third law across the strips' accumulators)."""
+    rng = np.random.default_rng(7)
+    g = np.stack(np.meshgrid(np.arange(12), np.arange(5)), -1).reshape(-1, 2) * 0.105
+    pos = g + np.array([1.0, 1.0]) + rng.uniform(-0.002, 0.002, g.shape)
+    vel = -(pos - pos.mean(axis=0)) * 3.0 + rng.normal(0, 0.3, g.shape)
+    s = Scene(positions=pos, radii=rng.uniform(0.045, 0.052, len(pos)),
+              base_positions=np.zeros((0, 2)), base_radii=[], length=6.0,
+              material=material("chute"), mu=0.3, gamma_t=2000.0, gravity=0.0, velocities=vel,
+              spins=rng.normal(0, 5.0, len(pos)), impact_speed=2.0)
+    m, inertia = s.masses, 0.4 * s.masses * s.radii**2
+
+    def momenta(st):
+        x, v = st.positions, st.velocities
+        return ((m[:, None] * v).sum(0),
+                np.sum(m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) + inertia * st.spins))
+
+    st = initial_state(s)
+    p0, L0 = momenta(st)
+    st = advance(s, st, 3000, collision_time(s) / 50, threads=2)
+    p, L = momenta(st)
+    pscale = np.sum(m * np.hypot(*vel.T))
+    np.testing.assert_allclose(p, p0, rtol=0, atol=1e-13 * pscale)
+    assert abs(L - L0) < 1e-12 * np.sum(m * np.hypot(*pos.T) * np.hypot(*vel.T))
+    assert np.abs(st.velocities - vel).max() > 0.1  # they collided
+
+
+def test_forced_huge_step_stops_with_a_clear_error():
+    """Issue 9's example: dt = 1 s forced. The first step moves every sphere metres:
+    a SimulationError (not a run with spheres at -1.9e5 m), carrying the last good state
+    and what failed."""
+    scene = chute_scene(n_particles=10, duration=.01, output_interval=.005,
+                        checkpoint_interval=.005)
+    with pytest.raises(SimulationError, match="tunnelling at t = 1 s") as info:
+        run(scene, 1.0, dt=1.0, force=True, progress=False)
+    err = info.value
+    assert err.failure["what"] == "tunnelling" and err.failure["step"] == 1
+    assert err.state.time == 0.0 and np.all(np.isfinite(err.state.positions))
+    assert err.state.positions[:, 1].min() > 0.0
+
+
+@pytest.mark.parametrize("fault", ["below", "nan", "overlap"])
+def test_failure_checks(fault):
+    s = chute_scene(n_particles=30, length=1.0, seed=3)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), 10, dt)
+    fields = st.as_dict()
+    if fault == "below":  # a sphere under the base (it came through it)
+        fields["positions"] = st.positions.copy()
+        fields["positions"][4, 1] = -0.3
+        want = "below the base"
+    elif fault == "nan":
+        fields["velocities"] = st.velocities.copy()
+        fields["velocities"][7, 0] = np.nan
+        want = "not finite"
+    else:  # two spheres pushed into each other by half a radius
+        fields["positions"] = st.positions.copy()
+        fields["positions"][1] = fields["positions"][0] + [0.6 * s.radii[0], 0.0]
+        want = "overlap"
+    bad = State(**fields).without_list()
+    with pytest.raises(SimulationError, match=want) as info:
+        advance(s, bad, 100, dt)
+    assert info.value.failure["what"] == want and info.value.failure["step"] == bad.step + 1
+    assert info.value.state is bad
+    sphere = {"below": 4, "nan": 7, "overlap": None}[fault]
+    if sphere is not None:
+        assert info.value.failure["sphere"] == sphere  # the user's index, not the list row
