@@ -304,18 +304,34 @@ def plot(prof, summary, out, size):
                                                             else f"_{size}"))
 
 
-def main(out_dir=None, quick=False, full=False, progress=True) -> dict:
-    """Run (or resume) the Fig. 2 runs, measure, plot and write fig2_summary.json."""
+def main(out_dir=None, quick=False, full=False, progress=True, jobs=None) -> dict:
+    """Run (or resume) the Fig. 2 runs, measure, plot and write fig2_summary.json.
+
+    ``jobs``: runs at once, in separate processes (default: the number of cores;
+    1: one after the other in this process). Each run keeps its own resumable
+    results folder, so the result does not depend on ``jobs``."""
     from tqdm.auto import tqdm
+
+    import _jobs
 
     out = _common.out_dir(out_dir)
     size = _chute.size_of(quick, full)
+    jobs = _jobs.default_jobs() if jobs is None else jobs
     runs, records = {}, {}
     t0 = time.perf_counter()
-    bar = tqdm(_chute.cases(size), desc=f"fig2 runs ({size})", unit="run", disable=not progress)
-    for case in bar:
-        bar.set_postfix_str(case.key)
-        r = _chute.run_case(case, size, out, progress=progress)
+    case_list = _chute.cases(size)
+    bar = tqdm(total=len(case_list), desc=f"fig2 runs ({size}, {jobs} at once)", unit="run",
+               disable=not progress)
+    # per-run progress bars only when the runs go one at a time (else they interleave)
+    tasks = [(case, size, out, progress and jobs == 1) for case in case_list]
+
+    def done(i, r):
+        bar.set_postfix_str(case_list[i].key)
+        bar.update()
+
+    results = _jobs.map_jobs(_chute.run_case, tasks, jobs, on_done=done)
+    bar.close()
+    for case, r in zip(case_list, results):
         r["case"] = case
         runs[case.key] = r
         records[case.key] = r["record"]
@@ -400,6 +416,8 @@ def _print(s):
 
 def _extra(p):
     p.add_argument("--full", action="store_true", help="the paper's size (long runs)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="runs at once in separate processes (default: the number of cores)")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
 Runs the scripts of ``paper_figures/`` (one per artifact) in-process, in order,
 into ``paper_figures/out/`` (or ``--out``). ``--quick`` runs each at small size
 (100 spheres, under a minute); the default is the paper's chute (1000 spheres,
-50 s runs; 12 min measured on 2 cores); ``--full`` runs 200 s with three
+50 s runs; its seven independent chute runs go ``--jobs`` at a time, default one per
+core); ``--full`` runs 200 s with three
 realizations (about 4x the default). DEM runs resume from their results folders,
 so a rerun only recomputes what is missing. The scripts live in the repository, not
 in the installed package: run from a clone (``pip install -e .``).
@@ -47,10 +48,17 @@ def load(name: str, directory: Path | None = None):
     return module
 
 
-def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True) -> dict:
-    """Run the scripts ``names`` (all by default); returns ``{name: seconds}``."""
+def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
+              jobs=None) -> dict:
+    """Run the scripts ``names`` (all by default); returns ``{name: seconds}``.
+
+    ``jobs``: independent DEM runs at once, in separate processes (default: the
+    number of cores; 1: one after the other), for the scripts that have them."""
     from tqdm.auto import tqdm
 
+    if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or jobs < 1):
+        from ..errors import InputError
+        raise InputError(f"jobs = {jobs!r} is invalid: must be an integer >= 1")
     if quick and full:
         raise ValueError("quick and full are exclusive: pick one size")
     names = list(SCRIPTS) if not names else list(names)
@@ -68,6 +76,8 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True) 
             kwargs["full"] = full
         elif full:
             pass  # size-independent script
+        if "jobs" in inspect.signature(module.main).parameters:
+            kwargs["jobs"] = jobs
         t0 = time.perf_counter()
         module.main(**kwargs)
         times[name] = time.perf_counter() - t0
@@ -85,6 +95,9 @@ def register(sub):
     p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
     p.add_argument("--only", default=None,
                    help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="independent DEM runs at once, in separate processes (default: the "
+                        "number of cores; 1: one after the other)")
     p.add_argument("--list", action="store_true", help="list the scripts and exit")
     p.add_argument("--json", action="store_true",
                    help="machine-readable summary (scripts, seconds, output folder)")
@@ -103,7 +116,7 @@ def run(args):
     names = None if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
     t0 = time.perf_counter()
     times = reproduce(names, out_dir=args.out, quick=args.quick, full=args.full,
-                      progress=not args.json)
+                      progress=not args.json, jobs=args.jobs)
     total = time.perf_counter() - t0
     size = "quick" if args.quick else ("full" if args.full else "default")
     out = args.out or str(figures_dir() / "out")

@@ -396,12 +396,88 @@ def _rebuild(k, p, nbr, vp, wp):
 
 
 @numba.njit(inline="always")
-def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
+def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
+    """The serial stepping loop (see :func:`make_advance`)."""
     use_vel = damping or friction
     n = p.n
     N = k.pos.shape[0]
     h = 0.5 * p.dt
-    T = max(threads, 1)
+    vp = np.zeros((N, 2))
+    wp = np.zeros(N)
+    forces = np.zeros((1, N, 3))
+    lim2 = (0.5 * p.skin) ** 2
+    n_builds = 0
+    status = OK
+    bad_i = -1
+    bad_j = -1
+    worst = 0.0
+    max_disp = 0.0
+    done = 0
+    need = not built
+    for step in range(0 if nsteps == 0 else 1, nsteps + 1):
+        if step > 0:
+            # the second kick of the step before (none on the first: acc is given),
+            # then the first kick, drift and prediction of this one
+            d2max, bad, why, kbad = _kick_drift(k, p, 0, n, forces, vp, wp, h, step > 1,
+                                                use_vel, rotation)
+            if kbad >= 0:
+                status = NOT_FINITE
+                bad_i = kbad
+                done = step - 1
+                break
+            if bad >= 0:
+                status = why
+                bad_i = bad
+                done = step
+                break
+            if d2max > max_disp and not need:
+                max_disp = d2max
+            need = need or d2max > lim2
+        # neighbour list: rebuilt before any sphere has moved skin/2
+        if need:
+            nbr = _rebuild(k, p, nbr, vp, wp)
+            n_builds += 1
+            need = False
+        if step == 0 and use_vel:  # the forces of the given state
+            _copy_velocities(k, vp, wp, n, rotation)
+        # forces at the new positions and predicted velocities
+        forces[:, :, :] = 0.0
+        st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces[0], friction, rotation,
+                                      damping)
+        if wv > worst:
+            worst = wv
+        if st != OK:
+            status, bad_i, bad_j = st, bi, bj
+            done = step
+            break
+        done = step
+    if status == OK:
+        # the second kick of the last step (nsteps = 0: the given state's
+        # accelerations, without a kick)
+        kbad = _kick(k, p, 0, n, forces, h if nsteps > 0 else 0.0, rotation)
+        if kbad >= 0:
+            status = NOT_FINITE
+            bad_i = kbad
+    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
+
+
+@numba.njit(inline="always")
+def _copy_velocities(k, vp, wp, n, rotation):
+    for i in range(n):
+        vp[i, 0] = k.vel[i, 0]
+        vp[i, 1] = k.vel[i, 1]
+        if rotation:
+            wp[i] = k.spin[i]
+
+
+@numba.njit(inline="always")
+def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
+    """The stepping loop over ``threads`` strips (see :func:`make_advance`)."""
+    use_vel = damping or friction
+    n = p.n
+    N = k.pos.shape[0]
+    h = 0.5 * p.dt
+    T = threads
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
     forces = np.zeros((T, N, 3))  # T accumulators (one per strip), summed in order
@@ -428,21 +504,16 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
             # the second kick of the step before (none on the first: acc is given),
             # then the first kick, drift and prediction of this one
             kick = step > 1
-            if threads <= 1:
-                d2max, bad, why, kbad = _kick_drift(k, p, 0, n, forces, vp, wp, h, kick,
-                                                    use_vel, rotation)
-            else:
-                for t in numba.prange(T):
-                    d2_t[t], bi_t[t], st_t[t], kb_t[t] = _strip_kick_drift(
-                        k, p, bounds[t], bounds[t + 1], forces, vp, wp, h, kick, use_vel,
-                        rotation)
-                d2max, bad, why, kbad = 0.0, -1, OK, -1
-                for t in range(T):
-                    d2max = max(d2max, d2_t[t])
-                    if bad < 0 and bi_t[t] >= 0:
-                        bad, why = bi_t[t], st_t[t]
-                    if kbad < 0 and kb_t[t] >= 0:
-                        kbad = kb_t[t]
+            for t in numba.prange(T):
+                d2_t[t], bi_t[t], st_t[t], kb_t[t] = _strip_kick_drift(
+                    k, p, bounds[t], bounds[t + 1], forces, vp, wp, h, kick, use_vel, rotation)
+            d2max, bad, why, kbad = 0.0, -1, OK, -1
+            for t in range(T):
+                d2max = max(d2max, d2_t[t])
+                if bad < 0 and bi_t[t] >= 0:
+                    bad, why = bi_t[t], st_t[t]
+                if kbad < 0 and kb_t[t] >= 0:
+                    kbad = kb_t[t]
             if kbad >= 0:
                 status = NOT_FINITE
                 bad_i = kbad
@@ -462,26 +533,17 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
             n_builds += 1
             need = False
         if step == 0 and use_vel:  # the forces of the given state
-            for i in range(n):
-                vp[i, 0] = k.vel[i, 0]
-                vp[i, 1] = k.vel[i, 1]
-                if rotation:
-                    wp[i] = k.spin[i]
+            _copy_velocities(k, vp, wp, n, rotation)
         # forces at the new positions and predicted velocities
-        if threads <= 1:
-            forces[:, :, :] = 0.0
-            st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces[0], friction,
-                                          rotation, damping)
-        else:
-            for t in numba.prange(T):
-                st_t[t], bi_t[t], bj_t[t], wv_t[t] = _strip_forces(
-                    k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], friction, rotation,
-                    damping)
-            st, bi, bj, wv = OK, -1, -1, 0.0
-            for t in range(T):
-                wv = max(wv, wv_t[t])
-                if st == OK and st_t[t] != OK:
-                    st, bi, bj = st_t[t], bi_t[t], bj_t[t]
+        for t in numba.prange(T):
+            st_t[t], bi_t[t], bj_t[t], wv_t[t] = _strip_forces(
+                k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], friction, rotation,
+                damping)
+        st, bi, bj, wv = OK, -1, -1, 0.0
+        for t in range(T):
+            wv = max(wv, wv_t[t])
+            if st == OK and st_t[t] != OK:
+                st, bi, bj = st_t[t], bi_t[t], bj_t[t]
         if wv > worst:
             worst = wv
         if st != OK:
@@ -493,15 +555,12 @@ def _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
         # the second kick of the last step done (nsteps = 0: the given state's
         # accelerations, without a kick)
         hk = h if nsteps > 0 else 0.0
-        if threads <= 1:
-            kbad = _kick(k, p, 0, n, forces, hk, rotation)
-        else:
-            for t in numba.prange(T):
-                kb_t[t] = _strip_kick(k, p, bounds[t], bounds[t + 1], forces, hk, rotation)
-            kbad = -1
-            for t in range(T):
-                if kbad < 0 and kb_t[t] >= 0:
-                    kbad = kb_t[t]
+        for t in numba.prange(T):
+            kb_t[t] = _strip_kick(k, p, bounds[t], bounds[t + 1], forces, hk, rotation)
+        kbad = -1
+        for t in range(T):
+            if kbad < 0 and kb_t[t] >= 0:
+                kbad = kb_t[t]
         if kbad >= 0:
             status = NOT_FINITE
             bad_i = kbad
@@ -530,12 +589,13 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     if threads <= 1:
         @numba.njit(cache=True, fastmath=_FASTMATH)
         def advance_serial(k, p, nbr, built, nsteps):
-            return _advance(k, p, nbr, built, nsteps, friction, rotation, damping, 1)
+            return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
 
         return advance_serial
 
     @numba.njit(cache=True, fastmath=_FASTMATH, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
-        return _advance(k, p, nbr, built, nsteps, friction, rotation, damping, threads)
+        return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
+                                 threads)
 
     return advance_parallel
