@@ -90,7 +90,6 @@ def collide_e_errors(speeds, ks, phases=(0.0, 0.37, 0.81)):
 
 def lammps_e_errors(speeds, ks, ref):
     from collide.dem import Scene, collision_time
-    from collide.export import two_sphere_restitution
     from collide.materials import material
 
     mat = material("chute")
@@ -102,9 +101,29 @@ def lammps_e_errors(speeds, ks, ref):
                       base_positions=np.zeros((0, 2)), base_radii=[], length=1.0, material=mat,
                       mu=0.0, gravity=0.0, impact_speed=v, friction=False, rotation=False)
             dt = collision_time(s) / k
-            res = two_sphere_restitution([v], mat, R, dt=dt)
-            out[v].append(abs(float(res["e"][0]) - ref[v]))
+            out[v].append(abs(_lammps_e(v, mat, R, dt) - ref[v]))
     return out
+
+
+def _lammps_e(v, mat, R, dt):
+    """e of one head-on pair in LAMMPS: the deck of collide.export.two_sphere_deck
+    without its contact-duration variable (the installed LAMMPS rejects that
+    ``f_contact`` reference: "Mismatched fix in variable formula")."""
+    import re
+    import tempfile
+
+    from collide.export import run_lammps, two_sphere_deck
+    from collide.export.run import log_prints
+
+    with tempfile.TemporaryDirectory(prefix="collide-wp-") as tmp:
+        deck = two_sphere_deck(tmp, [v], mat, R, dt=dt)
+        text = re.sub(r"^variable\s+d0 equal .*$", "variable        d0 equal 0", deck.read_text(),
+                      flags=re.M)
+        deck.write_text(text)
+        run_lammps(Path(tmp))
+        row = log_prints((Path(tmp) / "log.lammps").read_text(), "COLLIDE_PAIR")[0]
+    va, vb = float(row[1]), float(row[2])
+    return (vb - va) / v
 
 
 def k_at_error(ks, errs, target):
