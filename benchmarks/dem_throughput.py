@@ -24,6 +24,12 @@ the same number of steps at the same dt:
   sort`` every 100 and 1000 steps, and ``newton on``/``off``, and keeps the
   fastest for the timed rounds (printed and in the JSON).
 
+Threads use numba's workqueue layer unless ``NUMBA_THREADING_LAYER`` says otherwise
+(OpenMP's spin-waiting costs about 4x the CPU time on a loaded machine). Under load the
+wall-clock speed-up of threads measures the scheduler more than the kernel: the CPU
+time of the threaded run against the serial one (its parallel efficiency) is printed
+too.
+
 Rounds are interleaved (collide serial, collide threads, LAMMPS, then again), and
 the median of ``--repeats`` rounds counts. Speeds are mobile-sphere steps per CPU
 second (``time.process_time``; the base, about 10 % more spheres, is not
@@ -45,9 +51,14 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+# numba's OpenMP layer spin-waits at every barrier: on a shared, oversubscribed machine
+# the threads burn about 4x the serial CPU time waiting for a descheduled partner
+# (measured at N = 64 000, load 13 on 2 cores); the workqueue layer's threads sleep.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
-from collide.dem import advance, chute_scene, initial_state, suggest_timestep
+import numpy as np  # noqa: E402
+
+from collide.dem import advance, chute_scene, initial_state, suggest_timestep  # noqa: E402
 
 _COMPILE_SNIPPET = """
 import time
@@ -197,7 +208,9 @@ def main(argv=None):
     from collide.export import find_lmp
 
     use_lammps = not args.no_lammps and find_lmp() is not None
-    results = {"omp_num_threads": os.environ.get("OMP_NUM_THREADS"), "load_before": loadavg(),
+    results = {"omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
+               "numba_threading_layer": os.environ.get("NUMBA_THREADING_LAYER"),
+               "load_before": loadavg(),
                "cpus": os.cpu_count(), "sizes": []}
     if not args.no_compile:
         results["compile"] = c = compile_times()

@@ -14,7 +14,7 @@ from collide import contact, symbolic
 from collide.collision import restitution
 from collide.dem import Scene, collision_time, initial_state, advance, suggest_timestep
 from collide.dem.neighbours import build_verlet
-from collide.dem.simulate import contact_forces
+from collide.dem.simulate import STEPS_PER_COLLISION, contact_forces, steps_for_error
 from collide.materials import material
 
 CHUTE = material("chute")
@@ -89,7 +89,22 @@ def test_dt_refused_above_tau_c_over_20():
     with pytest.raises(ValueError, match=r"dt = .* tau_c/20 = .*tau_c = "):
         resolve_timestep(s, tau / 10)
     assert resolve_timestep(s, tau / 10, force=True) == tau / 10
-    assert resolve_timestep(s) == pytest.approx(tau / 50, rel=1e-14)
+    assert resolve_timestep(s) == pytest.approx(tau / STEPS_PER_COLLISION, rel=1e-14)
+
+
+@pytest.mark.parametrize("target", [1e-3, 1e-5])
+@pytest.mark.parametrize("v", [0.1, 10.0])
+def test_suggested_step_meets_its_target_error(target, v):
+    """suggest_timestep(target_error=...) picks the step from the measured error law:
+    e is within the target at every onset phase, at speeds (b) other than the chute's."""
+    s = pair_scene(v)
+    dt = suggest_timestep(s, target_error=target)
+    worst = max(abs(dem_e(pair_scene(v, gap=ph * v * dt), dt) - reference_e(v))
+                for ph in (0.0, 0.37, 0.81))
+    assert worst <= target
+    assert collision_time(s) / dt == steps_for_error(target)
+    with pytest.raises(ValueError, match="exclusive"):
+        suggest_timestep(s, 30, target_error=target)
 
 
 def test_elastic_force_is_minus_energy_gradient():

@@ -12,7 +12,7 @@ def dense():
     """A dense flowing chute: 200 spheres released from the lattice and settled for
     0.3 s (every sphere then touches others; the pack slides down the slope)."""
     s = chute_scene(n_particles=200, length=2.0, seed=1)
-    dt = suggest_timestep(s)
+    dt = suggest_timestep(s, 50)  # the step this test was calibrated at (1e-9 over 2000)
     st = advance(s, initial_state(s), 40000, dt)
     return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
 
@@ -71,6 +71,7 @@ def test_naive_timestep_needs_resuggesting():
     sqrt(alpha) and 1: for alpha = 1/16 a fixed dt carried along by sqrt(alpha) is
     about 4x too large, and a run refuses it; dt = None re-suggests it."""
     from collide.dem import collision_time, resolve_timestep
+    from collide.dem.simulate import STEPS_PER_COLLISION
 
     a = 1 / 16
     s = chute_scene(n_particles=50, length=2.0)
@@ -81,4 +82,4 @@ def test_naive_timestep_needs_resuggesting():
     ratio = collision_time(naive_scale(s, a)) / collision_time(s)
     assert ratio < 0.3 * np.sqrt(a)
     assert resolve_timestep(naive_scale(s, a)) == pytest.approx(
-        collision_time(naive_scale(s, a)) / 50, rel=1e-12)
+        collision_time(naive_scale(s, a)) / STEPS_PER_COLLISION, rel=1e-12)

@@ -21,10 +21,33 @@ from .scene import Scene
 
 __all__ = ["State", "Arrays", "params", "SPHERE_FIELDS", "contact_forces", "SimulationError", "initial_state", "advance", "suggest_timestep",
            "collision_time", "STEPS_PER_COLLISION", "MAX_DT_FRACTION", "resolve_timestep",
+           "TARGET_E_ERROR", "steps_for_error",
            "kinetic_energy", "elastic_energy", "total_energy"]
 
-#: Default steps per collision of :func:`suggest_timestep`.
-STEPS_PER_COLLISION = 50
+#: Default target of :func:`suggest_timestep`: the error of a two-body collision's
+#: coefficient of restitution against ``restitution(b, end="force")``.
+TARGET_E_ERROR = 1e-4
+#: The kernel's restitution error, measured (benchmarks/dem_work_precision.py, the
+#: worst over impact speeds 0.1, 1 and 10 m/s of the chute's spheres and onset phases
+#: 0, 0.37, 0.81): |e - e_ref| <= E_ERROR_CONSTANT * k^-E_ERROR_ORDER for k = tau_c/dt
+#: from 20 to 320 steps per collision (a fit through k = 40 and 160, raised 10 % to
+#: bound every point; the order is below 2 there: the onset correction leaves a
+#: residue of higher order in h^(3/2)).
+E_ERROR_CONSTANT = 0.066
+E_ERROR_ORDER = 1.796
+#: Fewest steps per collision :func:`suggest_timestep` gives (where the fit holds).
+MIN_STEPS_PER_COLLISION = 20
+
+
+def steps_for_error(target_error: float) -> int:
+    """Steps per collision at which the restitution error is at most ``target_error``."""
+    target = check.positive("target_error", target_error)
+    k = (E_ERROR_CONSTANT / target) ** (1.0 / E_ERROR_ORDER)
+    return max(MIN_STEPS_PER_COLLISION, int(np.ceil(k)))
+
+
+#: Default steps per collision of :func:`suggest_timestep` (from ``TARGET_E_ERROR``).
+STEPS_PER_COLLISION = steps_for_error(TARGET_E_ERROR)
 #: :func:`collide.dem.run` refuses dt > tau_c * MAX_DT_FRACTION unless forced.
 MAX_DT_FRACTION = 1.0 / 20.0
 
@@ -362,16 +385,24 @@ def _dimensionless_duration(b: float) -> float:
         return float(collision.collision(b, end="force").duration)
 
 
-def suggest_timestep(scene: Scene, steps_per_collision: int = STEPS_PER_COLLISION) -> float:
-    """Time step [s]: the shortest collision duration over ``steps_per_collision``.
+def suggest_timestep(scene: Scene, steps_per_collision: float | None = None, *,
+                     target_error: float | None = None) -> float:
+    """Time step [s]: the shortest collision duration over a number of steps.
 
-    See :func:`collision_time`. With the default 50 steps a two-body collision
-    reproduces ``restitution(b, end="force")`` to better than 1e-4
-    (tests/test_dem_collision.py). For a correctly scaled scene the result
-    scales exactly as sqrt(alpha); for a naively scaled one tau_0 scales as
-    alpha^(9/10) and tau_c(b) changes with b.
+    The number is ``steps_per_collision`` if given, else the fewest steps at which a
+    two-body collision's coefficient of restitution is within ``target_error``
+    (default ``TARGET_E_ERROR`` = 1e-4) of ``restitution(b, end="force")``
+    (:func:`steps_for_error`, from the measured error law of the kernel; 38 steps
+    for 1e-4, against a fixed 50 before). See :func:`collision_time`. For a
+    correctly scaled scene the result scales exactly as sqrt(alpha); for a naively
+    scaled one tau_0 scales as alpha^(9/10) and tau_c(b) changes with b.
     """
-    steps = check.positive("steps_per_collision", steps_per_collision)
+    if steps_per_collision is not None and target_error is not None:
+        raise InputError("steps_per_collision and target_error are exclusive: give one")
+    if steps_per_collision is None:
+        steps = steps_for_error(TARGET_E_ERROR if target_error is None else target_error)
+    else:
+        steps = check.positive("steps_per_collision", steps_per_collision)
     return collision_time(scene) / steps
 
 
@@ -383,7 +414,7 @@ def resolve_timestep(scene: Scene, dt: float | None = None, *, force: bool = Fal
     dt = scene.dt if dt is None else check.positive("dt", dt)
     tau_c = collision_time(scene)
     if dt is None:
-        return tau_c / STEPS_PER_COLLISION
+        return suggest_timestep(scene)
     if dt > MAX_DT_FRACTION * tau_c and not force:
         raise ValueError(f"dt = {dt:.4g} s is invalid: must be <= tau_c/20 = "
                          f"{MAX_DT_FRACTION * tau_c:.4g} s (collision duration tau_c = "
