@@ -13,8 +13,8 @@ import pytest
 from collide import contact, symbolic
 from collide.collision import restitution
 from collide.dem import Scene, collision_time, initial_state, advance, suggest_timestep
-from collide.dem.kernel import make_forces
 from collide.dem.neighbours import build_verlet
+from collide.dem.simulate import STEPS_PER_COLLISION, contact_forces, steps_for_error
 from collide.materials import material
 
 CHUTE = material("chute")
@@ -89,14 +89,28 @@ def test_dt_refused_above_tau_c_over_20():
     with pytest.raises(ValueError, match=r"dt = .* tau_c/20 = .*tau_c = "):
         resolve_timestep(s, tau / 10)
     assert resolve_timestep(s, tau / 10, force=True) == tau / 10
-    assert resolve_timestep(s) == pytest.approx(tau / 50, rel=1e-14)
+    assert resolve_timestep(s) == pytest.approx(tau / STEPS_PER_COLLISION, rel=1e-14)
+
+
+@pytest.mark.parametrize("target", [1e-3, 1e-5])
+@pytest.mark.parametrize("v", [0.1, 10.0])
+def test_suggested_step_meets_its_target_error(target, v):
+    """suggest_timestep(target_error=...) picks the step from the measured error law:
+    e is within the target at every onset phase, at speeds (b) other than the chute's."""
+    s = pair_scene(v)
+    dt = suggest_timestep(s, target_error=target)
+    worst = max(abs(dem_e(pair_scene(v, gap=ph * v * dt), dt) - reference_e(v))
+                for ph in (0.0, 0.37, 0.81))
+    assert worst <= target
+    assert collision_time(s) / dt == steps_for_error(target)
+    with pytest.raises(ValueError, match="exclusive"):
+        suggest_timestep(s, 30, target_error=target)
 
 
 def test_elastic_force_is_minus_energy_gradient():
     """Symbolically, and in the compiled kernel against jax.grad of the Hertz energy."""
     assert sp_equal(symbolic.normal_force_expr.subs(symbolic.A, 0),
                     symbolic.sp.diff(symbolic.hertz_energy_expr, symbolic.xi))
-    forces = make_forces(False, False, False)
     grad = jax.grad(contact.hertz_energy, argnums=0)
     for r1, r2, xi in [(0.05, 0.05, 1e-4), (0.04, 0.06, 3e-6), (0.05, 0.045, 2e-3)]:
         pos = np.array([[0.2, 0.3], [0.2 + (r1 + r2 - xi) * 0.6, 0.3 + (r1 + r2 - xi) * 0.8]])
@@ -104,9 +118,10 @@ def test_elastic_force_is_minus_energy_gradient():
         start = np.empty(3, dtype=np.int64)
         nbr = np.empty(4, dtype=np.int64)
         assert build_verlet(pos, radii, 2, 1.0, 0.01, 16, start, nbr) == 1
-        force, torque = np.empty((2, 2)), np.empty(2)
-        forces(pos, np.zeros((2, 2)), np.zeros(2), radii, 2, 1.0, CHUTE.Y, CHUTE.nu, 0.0, 0.0,
-               0.0, 0.5, start, nbr, force, torque, 0.0)
+        s = Scene(positions=pos, radii=radii, base_positions=np.zeros((0, 2)), base_radii=[],
+                  length=1.0, material=CHUTE, mu=0.0, gravity=0.0, friction=False,
+                  rotation=False, damping=False)
+        force, _ = contact_forces(s, pos)
         xi_k = r1 + r2 - math.dist(pos[0], pos[1])
         kappa = contact.hertz_kappa(CHUTE.Y, CHUTE.nu, CHUTE.Y, CHUTE.nu,
                                     contact.effective_radius(r1, r2))
