@@ -285,7 +285,8 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
                 duration: float = 20.0, output_interval: float = 0.1,
                 checkpoint_interval: float = 2.0, dt: float | None = None,
                 impact_speed: float | None = None, skin: float | None = None,
-                friction: bool = True, rotation: bool = True, damping: bool = True) -> Scene:
+                friction: bool = True, rotation: bool = True, damping: bool = True,
+                base: str = "touching", base_gap: float = 0.0, base_bump: float = 0.0) -> Scene:
     """The paper's original chute: 1000 spheres flowing down a rough 10 m plane at 15 degrees.
 
     Diameters are uniform in mean_diameter (1 +- polydispersity) (the paper
@@ -322,6 +323,16 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
         through ten diameters (4.4 m/s for the original).
     skin : float, optional
         Verlet skin [m]; default 0.1 d.
+    base : {"touching", "spaced", "bumpy"}
+        The fixed base row (the paper gives none). "touching" (default): spheres side by
+        side. "spaced": gaps of ``base_gap`` mean diameters between neighbours.
+        "bumpy": touching spheres whose centres are lifted by uniform random heights in
+        [0, ``base_bump``] mean diameters. All are stored as base positions and radii
+        [m], so :func:`collide.scaling.scale` scales them with the other lengths.
+    base_gap : float
+        Gap between base spheres in mean diameters, in [0, 1] ("spaced" only).
+    base_bump : float
+        Largest lift of a base sphere in mean diameters, in [0, 1] ("bumpy" only).
     duration, output_interval, checkpoint_interval, dt, gravity, friction, rotation, damping
         As in :class:`Scene`.
     """
@@ -339,14 +350,22 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
         raise ValueError(f"length = {length!r} is invalid: must be > {2 * (d_max + skin):g} "
                          "(twice the largest interaction range)")
 
-    # rough base: touching spheres along y = 0, tiling the period
+    if base not in ("touching", "spaced", "bumpy"):
+        raise ValueError(f"base = {base!r} is invalid: must be 'touching', 'spaced' or 'bumpy'")
+    gap = check.in_range("base_gap", base_gap, 0.0, 1.0, lo_open=False) * d \
+        if base == "spaced" else 0.0
+    bump = check.in_range("base_bump", base_bump, 0.0, 1.0, lo_open=False) * d \
+        if base == "bumpy" else 0.0
+
+    # rough base: spheres (touching, or with gaps) along y = 0, tiling the period
     base_d = []
-    while sum(base_d) < length:
+    while sum(base_d) + gap * len(base_d) < length:
         base_d.append(float(_draw_diameters(rng, 1, d, poly)[0]))
-    if len(base_d) > 1 and sum(base_d) - length > 0.5 * base_d[-1]:
+    if len(base_d) > 1 and sum(base_d) + gap * len(base_d) - length > 0.5 * (base_d[-1] + gap):
         base_d.pop()
-    base_d = np.array(base_d) * (length / sum(base_d))
-    base_x = np.cumsum(base_d) - 0.5 * base_d
+    stretch = length / (sum(base_d) + gap * len(base_d))
+    base_d = np.array(base_d) * stretch
+    base_x = np.cumsum(base_d + gap * stretch) - 0.5 * (base_d + gap * stretch)
     base_pos = np.column_stack([base_x, np.zeros_like(base_x)])
 
     # mobile spheres on a jittered lattice above the base
@@ -359,6 +378,9 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
     x = (k % per_row + 0.5) * spacing_x + rng.uniform(-jitter, jitter, n_particles)
     y = base_d.max() / 2 + d_max / 2 + 0.1 * d + (k // per_row) * spacing \
         + rng.uniform(-jitter, jitter, n_particles)
+    if bump > 0.0:  # drawn last: the mobile spheres are those of the touching base
+        base_pos[:, 1] = rng.uniform(0.0, bump, base_pos.shape[0])
+        y = y + bump
     mean_mass = sphere_mass(mat.rho, d / 2)
     return Scene(
         positions=np.column_stack([x, y]), radii=diam / 2,
