@@ -54,7 +54,7 @@ SIZES = {
                   bases=(0, 1, 2), output_interval=0.05, checkpoint_interval=1.0),
     "reduced": dict(n_particles=300, length=3.0, duration=30.0, t_avg=10.0, t_steady=10.0,
                     bases=(0, 1, 2, 3), output_interval=0.1, checkpoint_interval=5.0),
-    "default": dict(n_particles=1000, length=10.0, duration=40.0, t_avg=15.0, t_steady=25.0,
+    "default": dict(n_particles=1000, length=10.0, duration=30.0, t_avg=10.0, t_steady=20.0,
                     bases=(0, 1, 2, 3), output_interval=0.1, checkpoint_interval=5.0),
 }
 
