@@ -50,7 +50,7 @@ import _chute  # noqa: E402
 #: run sizes. Times in the original's seconds: observables are averaged over
 #: [t_avg, duration]; the steadiness test fits a line over [t_steady, duration].
 SIZES = {
-    "quick": dict(n_particles=40, length=0.5, duration=3.0, t_avg=1.5, t_steady=1.5,
+    "quick": dict(n_particles=40, length=0.5, duration=2.0, t_avg=1.0, t_steady=1.0,
                   bases=(0, 1, 2), output_interval=0.05, checkpoint_interval=1.0),
     "reduced": dict(n_particles=300, length=3.0, duration=30.0, t_avg=10.0, t_steady=10.0,
                     bases=(0, 1, 2, 3), output_interval=0.1, checkpoint_interval=5.0),
@@ -64,6 +64,7 @@ BIN_DIAMETERS = 0.1  # profile bin width [mean diameters]
 TOP_DIAMETERS = 150.0  # profile top [mean diameters]
 MASK = 0.01  # bins where either profile exceeds this enter D
 DEFAULT_GAMMA_C = 200.0  # collide.dem.default_gamma_t's constant
+NOMINAL_DIAMETER = 0.10  # chute_scene's mean_diameter [m]
 OBSERVABLES = ("bulk_solid_fraction", "h95", "centre_of_mass", "mean_velocity",
                "granular_temperature")
 
@@ -109,7 +110,7 @@ class Spec:
 
 def original_scene(spec: Spec, size: str):
     """The unscaled chute of a spec (its base, replica and choices), step fixed."""
-    from collide.dem import chute_scene, default_gamma_t, suggest_timestep
+    from collide.dem import chute_scene, suggest_timestep
 
     p = SIZES[size]
     sc = chute_scene(p["n_particles"], length=p["length"], seed=spec.base, mu=spec.mu,
@@ -118,9 +119,7 @@ def original_scene(spec: Spec, size: str):
                      base_gap=spec.base_gap, base_bump=spec.base_bump)
     sc = sc.replace(max_overlap=_chute.MAX_OVERLAP)
     if spec.gamma_c is not None and spec.kind != "naive":
-        d = 2.0 * float(np.mean(sc.radii))
-        sc = sc.replace(gamma_t=default_gamma_t(float(np.mean(sc.masses)), d, sc.gravity)
-                        * spec.gamma_c / DEFAULT_GAMMA_C)
+        sc = sc.replace(gamma_t=gamma_rule(sc, spec.gamma_c, 1.0))
     if spec.replica:
         d = 2.0 * float(np.mean(sc.radii))
         rng = np.random.default_rng([spec.base, spec.replica])
@@ -129,9 +128,20 @@ def original_scene(spec: Spec, size: str):
     return sc.replace(dt=_chute.stable_dt(suggest_timestep(sc, STEPS_PER_COLLISION)))
 
 
+def gamma_rule(scene, gamma_c: float, alpha: float) -> float:
+    """gamma_t = gamma_c m sqrt(G/d) [N s/m] at the chute's nominal diameter (0.1 m) times
+    alpha: :func:`collide.dem.default_gamma_t`'s rule with its constant 200 replaced."""
+    from collide.contact import sphere_mass
+    from collide.dem import default_gamma_t
+
+    d = NOMINAL_DIAMETER * alpha
+    m = sphere_mass(scene.material.rho, d / 2)
+    return default_gamma_t(m, d, scene.gravity) * gamma_c / DEFAULT_GAMMA_C
+
+
 def scene_of(spec: Spec, size: str):
     """The scene of a spec."""
-    from collide.dem import default_gamma_t, suggest_timestep
+    from collide.dem import suggest_timestep
     from collide.scaling import naive_scale, scale
 
     sc = original_scene(spec, size)
@@ -146,9 +156,7 @@ def scene_of(spec: Spec, size: str):
     elif spec.kind == "naive":
         sc = naive_scale(sc, spec.alpha).replace(dt=None)
         if spec.gamma_c is not None:
-            d = 2.0 * float(np.mean(sc.radii))
-            sc = sc.replace(gamma_t=default_gamma_t(float(np.mean(sc.masses)), d, sc.gravity)
-                            * spec.gamma_c / DEFAULT_GAMMA_C)
+            sc = sc.replace(gamma_t=gamma_rule(sc, spec.gamma_c, spec.alpha))
         sc = sc.replace(dt=_chute.stable_dt(suggest_timestep(sc, STEPS_PER_COLLISION)),
                         max_overlap=min(0.5, sc.max_overlap * max(1.0, spec.alpha ** 0.4)))
     elif spec.kind != "original":

@@ -181,7 +181,7 @@ def plot(recs, s, out, stem):
     return _common.save_figure(fig, out, stem)
 
 
-def main(out_dir=None, quick=False, full=False, jobs=1, size=None):
+def main(out_dir=None, quick=False, full=False, jobs=None, size=None):
     t0 = time.perf_counter()
     size = size or ("quick" if quick else "reduced")
     if size not in E.SIZES:
@@ -201,7 +201,8 @@ def main(out_dir=None, quick=False, full=False, jobs=1, size=None):
 
 def _extra(p):
     p.add_argument("--full", action="store_true", help="same as the default (reduced) size")
-    p.add_argument("--jobs", type=int, default=1, help="parallel runs (processes)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="parallel runs (processes; default: the cores this process may use)")
     p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
 
 

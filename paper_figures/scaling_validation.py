@@ -182,7 +182,7 @@ def plot(recs, s, out, stem):
     return _common.save_figure(fig, out, stem)
 
 
-def main(out_dir=None, quick=False, full=False, jobs=1, size=None):
+def main(out_dir=None, quick=False, full=False, jobs=None, size=None):
     """Run (or read back) every run and write the summary; returns it."""
     t0 = time.perf_counter()
     size = size or ("quick" if quick else "default")
@@ -203,7 +203,8 @@ def main(out_dir=None, quick=False, full=False, jobs=1, size=None):
 
 def _extra(p):
     p.add_argument("--full", action="store_true", help="the default size (as in reproduce --full)")
-    p.add_argument("--jobs", type=int, default=1, help="parallel runs (processes)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="parallel runs (processes; default: the cores this process may use)")
     p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
 
 

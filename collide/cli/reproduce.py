@@ -20,6 +20,8 @@ from pathlib import Path
 #: the scripts, in the order they run (cheap first; fig2 before fig1, which reuses its run)
 SCRIPTS = ["table1_materials", "table2_scaling", "plexiglass_example", "restitution_vs_alpha",
            "work_precision", "fig2_density_profile", "fig1_snapshot"]
+#: run by ``--full`` only (or named in ``--only``): ensembles of DEM runs (issue 12)
+FULL_SCRIPTS = ["scaling_validation", "analogue_tolerance", "naive_steady"]
 
 
 def figures_dir() -> Path:
@@ -53,10 +55,11 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True) 
 
     if quick and full:
         raise ValueError("quick and full are exclusive: pick one size")
-    names = list(SCRIPTS) if not names else list(names)
-    unknown = [n for n in names if n not in SCRIPTS]
+    names = list(SCRIPTS) + (FULL_SCRIPTS if full else []) if not names else list(names)
+    unknown = [n for n in names if n not in SCRIPTS + FULL_SCRIPTS]
     if unknown:
-        raise ValueError(f"script = {unknown[0]!r} is unknown: must be one of {SCRIPTS}")
+        raise ValueError(f"script = {unknown[0]!r} is unknown: must be one of "
+                         f"{SCRIPTS + FULL_SCRIPTS}")
     directory = figures_dir()
     times = {}
     bar = tqdm(names, desc="reproduce", unit="script", disable=not progress)
@@ -84,7 +87,7 @@ def register(sub):
                       help="longer runs: 200 s, three replicas (about 4x the default)")
     p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
     p.add_argument("--only", default=None,
-                   help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
+                   help=f"comma-separated subset of: {', '.join(SCRIPTS + FULL_SCRIPTS)}")
     p.add_argument("--list", action="store_true", help="list the scripts and exit")
     p.add_argument("--json", action="store_true",
                    help="machine-readable summary (scripts, seconds, output folder)")
@@ -96,9 +99,9 @@ def run(args):
 
     if args.list:
         if args.json:
-            print_json(SCRIPTS)
+            print_json(SCRIPTS + FULL_SCRIPTS)
         else:
-            print("\n".join(SCRIPTS))
+            print("\n".join(SCRIPTS + FULL_SCRIPTS))
         return 0
     names = None if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
     t0 = time.perf_counter()

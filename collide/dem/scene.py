@@ -350,8 +350,7 @@ def chute_scene(n_particles: int = 1000, length: float = 10.0, slope_deg: float 
         raise ValueError(f"length = {length!r} is invalid: must be > {2 * (d_max + skin):g} "
                          "(twice the largest interaction range)")
 
-    if base not in ("touching", "spaced", "bumpy"):
-        raise ValueError(f"base = {base!r} is invalid: must be 'touching', 'spaced' or 'bumpy'")
+    check.choice("base", base, ("touching", "spaced", "bumpy"))
     gap = check.in_range("base_gap", base_gap, 0.0, 1.0, lo_open=False) * d \
         if base == "spaced" else 0.0
     bump = check.in_range("base_bump", base_bump, 0.0, 1.0, lo_open=False) * d \
