@@ -400,8 +400,16 @@ def compare(recs: dict, specs: list[Spec], noise: dict, band) -> dict:
                   "paired": paired_test(deltas, nq["replica_minus_original"]),
                   "ensemble": ensemble_test(vals, members)}
     d_pair = [distance(recs[s.key]["phi"], recs[s.original().key]["phi"]) for s in specs]
+    d_cross = []  # against the originals of the other bases (realisation spread)
+    for s in specs:
+        for b in noise["bases"]:
+            o = dataclasses.replace(s.original(), base=b)
+            if b != s.base and o.key in recs:
+                d_cross.append(distance(recs[s.key]["phi"], recs[o.key]["phi"]))
     return {"runs": [s.key for s in specs], "observables": obs,
             "D_paired": distance_rank(d_pair, noise["D_within_base"]),
+            "D_other_bases": distance_rank(d_cross, noise["D_between_bases"])
+            if d_cross else None,
             "min_p": min(min(v["paired"]["p"] for v in obs.values()),
                          distance_rank(d_pair, noise["D_within_base"])["p"]),
             "stopped": [recs[s.key]["t_end"] for s in specs if recs[s.key]["stopped"]],

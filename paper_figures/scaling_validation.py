@@ -119,6 +119,18 @@ def markdown(s: dict) -> str:
                      + ", ".join(f"{x:.4f}" for x in dp["D"]) + f" ({dp['ratio']:.1f}×) | "
                      + " | ".join(cells) + f" | {'**yes**' if g['distinguishable'] else 'no'}"
                      f"{stop} |")
+    lines += ["", "The same runs against the whole ensemble (unpaired: all members, bases and "
+              "replicas; z = (mean − ensemble mean) / ensemble σ, p from a Student-t prediction "
+              "test with n_members − 1 dof) and D against the originals of the other bases "
+              "(ratio to the RMS D between bases):", "",
+              "| run | bulk φ z (p) | h95 z (p) | z_cm z (p) | ⟨v⟩/√α z (p) | T/α z (p) "
+              "| D other bases (/ between-base RMS) |", "|---|---|---|---|---|---|---|"]
+    for g in s["groups"].values():
+        cells = [f"{g['observables'][q]['ensemble']['z']:+.1f} "
+                 f"({g['observables'][q]['ensemble']['p']:.2g})" for q in E.OBSERVABLES]
+        dc = g.get("D_other_bases")
+        lines.append(f"| {g['label']} | " + " | ".join(cells) + " | "
+                     + (f"{dc['D_mean']:.4f} ({dc['ratio']:.1f}×)" if dc else "—") + " |")
     lines += ["", "Steadiness over [t_steady, T] (trend within 2× residual noise; "
               "KE / mean height / mean velocity):", ""]
     for k, v in s["steady"].items():
