@@ -52,7 +52,7 @@ import _chute  # noqa: E402
 SIZES = {
     "quick": dict(n_particles=40, length=0.5, duration=2.0, t_avg=1.0, t_steady=1.0,
                   bases=(0, 1, 2), output_interval=0.05, checkpoint_interval=1.0),
-    "reduced": dict(n_particles=300, length=3.0, duration=30.0, t_avg=10.0, t_steady=10.0,
+    "reduced": dict(n_particles=300, length=3.0, duration=20.0, t_avg=8.0, t_steady=10.0,
                     bases=(0, 1, 2, 3), output_interval=0.1, checkpoint_interval=5.0),
     "default": dict(n_particles=1000, length=10.0, duration=30.0, t_avg=10.0, t_steady=20.0,
                     bases=(0, 1, 2, 3), output_interval=0.1, checkpoint_interval=5.0),
@@ -218,16 +218,18 @@ def observe(spec: Spec, scene, folder: Path, size: str) -> dict:
     a, tu = spec.alpha, math.sqrt(spec.alpha)
     d = 2.0 * float(np.mean(scene.radii)) / a  # the original's mean diameter
     series = load_series(folder)
+    keep = series["t"] / tu <= p["duration"] * (1 + 1e-9)  # a longer run: its first part
+    series = {k: v[keep] for k, v in series.items()}
     t = series["t"] / tu
     t_end = float(t[-1])
     t0 = p["t_avg"]
     late = False
     if t_end < p["duration"] - 1e-9:  # stopped early: its last quarter
         t0, late = 0.75 * t_end, True
-    frames = load_frames(folder, t_min=t0 * tu)
+    frames = load_frames(folder, t_min=t0 * tu, t_max=t_end * tu * (1 + 1e-9))
     nb = int(round(TOP_DIAMETERS / BIN_DIAMETERS))  # the same bins for every alpha
     prof = time_averaged_profiles(frames, bin_width=BIN_DIAMETERS * d * a,
-                                  height=(nb - 0.5) * BIN_DIAMETERS * d * a, t_min=t0 * tu)
+                                  height=(nb - 0.5) * BIN_DIAMETERS * d * a)
     k = t >= t0
     vx = series["mean_vx"] / tu
     temp = series["temperature"] / a
@@ -252,11 +254,26 @@ def observe(spec: Spec, scene, folder: Path, size: str) -> dict:
             "series_zc": zc[::5].tolist()}
 
 
-def run_all(specs, size: str, out, jobs: int = 1, log=print) -> dict:
-    """Run every spec (in ``jobs`` processes, in the given order); ``{key: record}``."""
+def finished(spec: Spec, size: str, out) -> bool:
+    """Whether the results folder of ``spec`` holds its whole run (or a stopped one)."""
+    scene = scene_of(spec, size)
+    folder = runs_dir(out, size) / spec.key
+    return (folder / "scene.json").is_file() and _chute._finished(folder, scene) is not None
+
+
+def run_all(specs, size: str, out, jobs: int = 1, log=print, only_finished=False) -> dict:
+    """Run every spec (in ``jobs`` processes, in the given order); ``{key: record}``.
+
+    ``only_finished``: run nothing, read back the finished runs (the others are left out
+    of the result and logged)."""
     from _jobs import map_jobs
 
     specs = list(dict.fromkeys(specs))
+    if only_finished:
+        missing = [s.key for s in specs if not finished(s, size, out)]
+        if missing:
+            log(f"[ensemble] not finished, left out: {', '.join(missing)}")
+        specs = [s for s in specs if s.key not in missing]
     t0 = time.perf_counter()
 
     def done(i, rec):

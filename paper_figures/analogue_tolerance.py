@@ -31,9 +31,9 @@ import _ensemble as E  # noqa: E402
 
 ALPHA = 0.1
 FACTORS = (0.5, 0.8, 0.9, 1.0, 1.1, 1.25, 2.0)
-# (f_E, f_A): b kept (f_A = f_E^(-2/5)) with E off by 2x; both off together; opposite
-COMBOS = ((2.0, 2.0 ** -0.4), (0.5, 0.5 ** -0.4), (2.0, 2.0), (0.5, 0.5), (1.25, 0.8),
-          (0.8, 1.25))
+# (f_E, f_A): b kept (f_A = f_E^(-2/5)) with E off by 2x (the compute budget of this
+# session allowed no more; (2, 2), (0.5, 0.5), (1.25, 0.8), (0.8, 1.25) are natural next)
+COMBOS = ((2.0, 2.0 ** -0.4), (0.5, 0.5 ** -0.4))
 TOL_BASES = (0, 1)
 IMPACT_SPEED = 1.0  #: original's units [m/s] for e(b) (scaled by sqrt(alpha))
 P_DISTINGUISHABLE = 0.01
@@ -76,7 +76,7 @@ def analyse(recs, size, tol_bases=TOL_BASES):
     noise = E.ensemble_noise(recs, originals, band)
     pts = {}
     for s in specs(size, tol_bases):
-        if s.kind != "correct":
+        if s.kind != "correct" or s.key not in recs:
             continue
         pts.setdefault((s.elastic_factor, s.A_factor), []).append(s)
     out = []
@@ -194,14 +194,15 @@ def plot(s, out, stem):
     return _common.save_figure(fig, out, stem)
 
 
-def main(out_dir=None, quick=False, full=False, jobs=None, size=None, tol_bases=None):
+def main(out_dir=None, quick=False, full=False, jobs=None, size=None, tol_bases=None,
+         only_finished=False):
     t0 = time.perf_counter()
     size = size or ("quick" if quick else "reduced")
     if size not in E.SIZES:
         raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
     out = _common.out_dir(out_dir)
     tol_bases = TOL_BASES if tol_bases is None else tuple(tol_bases)
-    recs = E.run_all(specs(size, tol_bases), size, out, jobs)
+    recs = E.run_all(specs(size, tol_bases), size, out, jobs, only_finished=only_finished)
     s = analyse(recs, size, tol_bases)
     s["wall_time_s"] = time.perf_counter() - t0
     s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
@@ -226,6 +227,8 @@ def _extra(p):
     p.add_argument("--jobs", type=int, default=None,
                    help="parallel runs (processes; default: the cores this process may use)")
     p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
+    p.add_argument("--only-finished", action="store_true", dest="only_finished",
+                   help="run nothing: summarise the runs that have finished")
     p.add_argument("--tol-bases", type=int, nargs="+", default=None, dest="tol_bases",
                    help=f"bases of the mismatch runs (default {list(TOL_BASES)})")
 

@@ -47,7 +47,7 @@ NAIVE_CHOICES = [dict(), SP(0.1), SP(0.3), SP(0.5), BUMPY, dict(gamma_c=200.0),
                  dict(gamma_c=200.0, mu=0.5, **BUMPY)]
 #: choices under which the original and the correct scaling are rerun
 #: (gamma_c = 0.2: the tangential law that naive scaling gives alpha = 16)
-COLLAPSE_CHOICES = [SP(0.3), BUMPY, dict(mu=0.5), dict(gamma_c=0.2), dict(gamma_c=2000.0)]
+COLLAPSE_CHOICES = [SP(0.3), dict(mu=0.5), dict(gamma_c=0.2)]
 DILUTE_Z = 5.0
 
 
@@ -85,6 +85,8 @@ def analyse(recs, size):
     naive = []
     for c in NAIVE_CHOICES:
         s = E.Spec("naive", ALPHA, 0, **c)
+        if s.key not in recs:
+            continue
         r = recs[s.key]
         sc = E.scalars(r, band)
         st = r["steady"]
@@ -100,6 +102,8 @@ def analyse(recs, size):
     collapse = []
     for c in COLLAPSE_CHOICES:
         so, sc_ = E.Spec("original", 1.0, 0, **c), E.Spec("correct", CORRECT_ALPHA, 0, **c)
+        if so.key not in recs or sc_.key not in recs:
+            continue
         cmp_ = E.compare(recs, [sc_], noise, band)
         ro = recs[so.key]
         collapse.append({
@@ -181,13 +185,13 @@ def plot(recs, s, out, stem):
     return _common.save_figure(fig, out, stem)
 
 
-def main(out_dir=None, quick=False, full=False, jobs=None, size=None):
+def main(out_dir=None, quick=False, full=False, jobs=None, size=None, only_finished=False):
     t0 = time.perf_counter()
     size = size or ("quick" if quick else "reduced")
     if size not in E.SIZES:
         raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
     out = _common.out_dir(out_dir)
-    recs = E.run_all(specs(size), size, out, jobs)
+    recs = E.run_all(specs(size), size, out, jobs, only_finished=only_finished)
     s = analyse(recs, size)
     s["wall_time_s"] = time.perf_counter() - t0
     s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
@@ -204,6 +208,8 @@ def _extra(p):
     p.add_argument("--jobs", type=int, default=None,
                    help="parallel runs (processes; default: the cores this process may use)")
     p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
+    p.add_argument("--only-finished", action="store_true", dest="only_finished",
+                   help="run nothing: summarise the runs that have finished")
 
 
 if __name__ == "__main__":

@@ -194,14 +194,14 @@ def plot(recs, s, out, stem):
     return _common.save_figure(fig, out, stem)
 
 
-def main(out_dir=None, quick=False, full=False, jobs=None, size=None):
+def main(out_dir=None, quick=False, full=False, jobs=None, size=None, only_finished=False):
     """Run (or read back) every run and write the summary; returns it."""
     t0 = time.perf_counter()
     size = size or ("quick" if quick else "default")
     if size not in E.SIZES:
         raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
     out = _common.out_dir(out_dir)
-    recs = E.run_all(specs(size), size, out, jobs)
+    recs = E.run_all(specs(size), size, out, jobs, only_finished=only_finished)
     s = analyse(recs, size)
     s["wall_time_s"] = time.perf_counter() - t0
     s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
@@ -218,6 +218,8 @@ def _extra(p):
     p.add_argument("--jobs", type=int, default=None,
                    help="parallel runs (processes; default: the cores this process may use)")
     p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
+    p.add_argument("--only-finished", action="store_true", dest="only_finished",
+                   help="run nothing: summarise the runs that have finished")
 
 
 if __name__ == "__main__":
