@@ -84,7 +84,8 @@ def register(sub):
     size = p.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_true", help="small size, under a minute")
     size.add_argument("--full", action="store_true",
-                      help="longer runs: 200 s, three replicas (about 4x the default)")
+                      help="longer runs: 200 s, three replicas (about 4x the default), "
+                           f"and the ensembles of {', '.join(FULL_SCRIPTS)}")
     p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
     p.add_argument("--only", default=None,
                    help=f"comma-separated subset of: {', '.join(SCRIPTS + FULL_SCRIPTS)}")
