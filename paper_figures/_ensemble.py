@@ -256,9 +256,21 @@ def observe(spec: Spec, scene, folder: Path, size: str) -> dict:
 
 def finished(spec: Spec, size: str, out) -> bool:
     """Whether the results folder of ``spec`` holds its whole run (or a stopped one)."""
+    from collide.dem import load_checkpoint
+
     scene = scene_of(spec, size)
     folder = runs_dir(out, size) / spec.key
-    return (folder / "scene.json").is_file() and _chute._finished(folder, scene) is not None
+    if not (folder / "checkpoint.npz").is_file() or not (folder / "scene.json").is_file():
+        return False
+    if _chute._finished(folder, scene) is not None:
+        return True
+    # collide.dem.run's own count of steps (``_chute._finished`` rounds the number of
+    # outputs up where run() does not, and then calls a finished run unfinished)
+    state, meta = load_checkpoint(folder)
+    per_out = max(1, int(round(scene.output_interval / meta["dt"])))
+    outputs = int(math.ceil(scene.duration / scene.output_interval * (1 - 1e-9)))
+    stored = json.loads((folder / "scene.json").read_text())
+    return stored.get("fingerprint") == scene.fingerprint() and state.step >= outputs * per_out
 
 
 def run_all(specs, size: str, out, jobs: int = 1, log=print, only_finished=False) -> dict:
