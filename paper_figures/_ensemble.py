@@ -65,6 +65,7 @@ TOP_DIAMETERS = 150.0  # profile top [mean diameters]
 MASK = 0.01  # bins where either profile exceeds this enter D
 DEFAULT_GAMMA_C = 200.0  # collide.dem.default_gamma_t's constant
 NOMINAL_DIAMETER = 0.10  # chute_scene's mean_diameter [m]
+ANALYSIS_VERSION = 2  # bump when observe() changes: cached observables are recomputed
 OBSERVABLES = ("bulk_solid_fraction", "h95", "centre_of_mass", "mean_velocity",
                "granular_temperature")
 
@@ -176,7 +177,7 @@ def run_task(spec_dict: dict, size: str, out: str, progress: bool = False) -> di
     cache = folder / "observables.json"
     p = SIZES[size]
     params = {"size": p, "bin": BIN_DIAMETERS, "top": TOP_DIAMETERS,
-              "fingerprint": scene.fingerprint()}
+              "fingerprint": scene.fingerprint(), "analysis": ANALYSIS_VERSION}
     if cache.is_file():
         old = json.loads(cache.read_text())
         if old.get("parameters") == json.loads(json.dumps(params)):
@@ -224,7 +225,7 @@ def observe(spec: Spec, scene, folder: Path, size: str) -> dict:
     t_end = float(t[-1])
     t0 = p["t_avg"]
     late = False
-    if t_end < p["duration"] - 1e-9:  # stopped early: its last quarter
+    if t_end < p["duration"] - 0.5 * p["output_interval"]:  # stopped early: its last quarter
         t0, late = 0.75 * t_end, True
     frames = load_frames(folder, t_min=t0 * tu, t_max=t_end * tu * (1 + 1e-9))
     nb = int(round(TOP_DIAMETERS / BIN_DIAMETERS))  # the same bins for every alpha
