@@ -179,16 +179,15 @@ def plot(s, out, stem):
               ylabel="f_A (A / required)",
               title=f"α = {s['alpha']:g}: green = within noise, red = distinguishable\n"
                     "(label: largest |paired z|)")
+    ax[1].axhspan(-2, 2, color="0.9", zorder=0)
     for p in s["points"]:
         c = "tab:red" if p["distinguishable"] else "tab:green"
         mk = "o" if p["A_factor"] == 1.0 else ("s" if p["elastic_factor"] == 1.0 else "^")
-        ax[1].scatter(p["b_ratio"], p["z"]["bulk_solid_fraction"], c=c, marker=mk,
-                      edgecolor="k")
-        ax[1].scatter(p["b_ratio"], p["z"]["mean_velocity"], c=c, marker=mk, edgecolor="b",
-                      alpha=0.5)
-    ax[1].axhspan(-2, 2, color="0.9")
+        ax[1].plot([p["b_ratio"]], [p["z"]["h95"]], mk, color=c, mec="k", zorder=3)
+        ax[1].plot([p["b_ratio"]], [p["z"]["granular_temperature"]], mk, color=c, mec="b",
+                   alpha=0.5, zorder=3)
     ax[1].set(xscale="log", xlabel="f_b = f_A f_E^(2/5)", ylabel="paired z",
-              title="z against the b mismatch (black edge: bulk φ, blue: ⟨v⟩;\n"
+              title="z against the b mismatch (black edge: h95, blue: T;\n"
                     "o: E varied, s: A varied, ^: both)")
     fig.tight_layout()
     return _common.save_figure(fig, out, stem)
