@@ -23,6 +23,8 @@ from ..errors import InputError
 #: the scripts, in the order they run (cheap first; fig2 before fig1, which reuses its run)
 SCRIPTS = ["table1_materials", "table2_scaling", "plexiglass_example", "restitution_vs_alpha",
            "work_precision", "fig2_density_profile", "fig1_snapshot"]
+#: run by ``--full`` only (or named in ``--only``): ensembles of DEM runs (issue 12)
+FULL_SCRIPTS = ["scaling_validation", "analogue_tolerance", "naive_steady"]
 
 
 def figures_dir() -> Path:
@@ -63,10 +65,11 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
         raise InputError(f"jobs = {jobs!r} is invalid: must be an integer >= 1")
     if quick and full:
         raise InputError("quick and full are exclusive: pick one size")
-    names = list(SCRIPTS) if not names else list(names)
-    unknown = [n for n in names if n not in SCRIPTS]
+    names = list(SCRIPTS) + (FULL_SCRIPTS if full else []) if not names else list(names)
+    unknown = [n for n in names if n not in SCRIPTS + FULL_SCRIPTS]
     if unknown:
-        raise InputError(f"script = {unknown[0]!r} is unknown: must be one of {SCRIPTS}")
+        raise InputError(f"script = {unknown[0]!r} is unknown: must be one of "
+                         f"{SCRIPTS + FULL_SCRIPTS}")
     directory = figures_dir()
     times = {}
     bar = tqdm(names, desc="reproduce", unit="script", disable=not progress)
@@ -93,10 +96,11 @@ def register(sub):
     size = p.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_true", help="small size, under a minute")
     size.add_argument("--full", action="store_true",
-                      help="longer runs: 200 s, three replicas (about 4x the default)")
+                      help="longer runs: 200 s, three replicas (about 4x the default), "
+                           f"and the ensembles of {', '.join(FULL_SCRIPTS)}")
     p.add_argument("--out", default=None, help="output folder (default paper_figures/out)")
     p.add_argument("--only", default=None,
-                   help=f"comma-separated subset of: {', '.join(SCRIPTS)}")
+                   help=f"comma-separated subset of: {', '.join(SCRIPTS + FULL_SCRIPTS)}")
     p.add_argument("--jobs", type=int, default=None,
                    help="independent DEM runs at once, in separate processes (default: the "
                         "number of cores; 1: one after the other)")
@@ -111,9 +115,9 @@ def run(args):
 
     if args.list:
         if args.json:
-            print_json(SCRIPTS)
+            print_json(SCRIPTS + FULL_SCRIPTS)
         else:
-            print("\n".join(SCRIPTS))
+            print("\n".join(SCRIPTS + FULL_SCRIPTS))
         return 0
     names = None
     if args.only is not None:
