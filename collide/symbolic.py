@@ -25,9 +25,16 @@ naive_b_exponent
     How b changes under naive (length-only) scaling: ``alpha^(-9/10)``.
 similarity_exponent
     The rule of dimensions: ``L^a T^b M^c`` scales as ``alpha^(a + b/2 + 3c)``.
+elastic_duration, restitution_c1
+    tau_c(b = 0) = (4/5) B(2/5, 1/2) and c1 of e = 1 - c1 b + O(b^2), (4/5) B(3/5, 3/2).
+Derivation, DERIVATIONS
+    Each derived expression next to the form printed in the paper and its equation
+    number: what the tests compare and the documentation's Derivations page shows.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
@@ -42,6 +49,7 @@ __all__ = [
     "Y_factor", "mu_factor", "gamma_t_factor", "naive_b_exponent", "similarity_exponent",
     "normal_force_expr", "hertz_energy_expr", "dimensionless_force_expr",
     "dimensionless_rhs_expr", "tangential_force_expr", "normal_force_clipped_expr", "generate_source",
+    "elastic_duration", "restitution_c1", "Derivation", "DERIVATIONS",
 ]
 
 # --- symbols -----------------------------------------------------------------
@@ -314,6 +322,117 @@ dissipation_expr = sp.simplify(-v * (dimensionless_rhs_expr
 regularised_dissipation_expr = sp.expand(2 * y_reg * _regularise(dissipation_expr) / b)
 #: 2 U(x) at x = y^2: y^5 (with e^2 = 1 - 2 b D - 2 U(x_end), D = int 2 y^2 v^2 dsigma).
 regularised_twice_potential_expr = sp.expand(2 * _regularise(elastic_potential_expr))
+
+
+
+# === what is derived against what is printed ====================================
+@dataclass(frozen=True)
+class Derivation:
+    """One derived expression next to the form printed in the paper.
+
+    Attributes
+    ----------
+    name : str
+        What is derived (the attribute of this module, or how it is built from them).
+    symbol : str
+        LaTeX of the left-hand side, e.g. ``\\xi_0``.
+    derived : sympy.Expr
+        The expression derived in this module.
+    printed : sympy.Expr
+        The form printed in the paper (or the literature), typed in independently.
+    equation : str or None
+        The paper's equation number, e.g. ``"(7)"``; None where the paper prints no
+        formula (collide's own derivation, see ``source``).
+    source : str
+        Where the printed form comes from.
+    printed_tex : str
+        The printed form as the paper typesets it (LaTeX); default the LaTeX of ``printed``.
+    """
+
+    name: str
+    symbol: str
+    derived: sp.Expr
+    printed: sp.Expr
+    equation: str | None
+    source: str
+    printed_tex: str = ""
+
+    def holds(self) -> bool:
+        """True when ``simplify(derived - printed)`` is zero."""
+        return sp.simplify(self.derived - self.printed) == 0
+
+    def derived_tex(self) -> str:
+        """LaTeX of the derived expression."""
+        return sp.latex(self.derived)
+
+    def paper_tex(self) -> str:
+        """LaTeX of the printed form: ``printed_tex`` when given, else of ``printed``."""
+        return self.printed_tex or sp.latex(self.printed)
+
+
+_PSS = "Pöschel, Salueña & Schwager (2001)"
+_r = sp.Rational
+_Ep_sym = sp.Symbol("E", positive=True)  # Y/(rho (1-nu^2)) in eq. (8)
+
+#: Every derived expression with the form printed in the paper, in the paper's order.
+#: ``tests/test_symbolic.py`` checks each pair; the documentation renders them.
+DERIVATIONS: tuple[Derivation, ...] = (
+    Derivation("kappa_expr (equal materials)", r"\kappa",
+               kappa_expr.subs({Y_i: Y, Y_j: Y, nu_i: nu, nu_j: nu}),
+               2 * Y / (3 * (1 - nu**2)) * sp.sqrt(R_eff), "(2)", _PSS,
+               r"\frac{2Y}{3\left(1-\nu^2\right)}\sqrt{R^{\rm eff}}"),
+    Derivation("normal_force_expr", r"F^n = F^n_{\rm el} + F^n_{\rm dis}", normal_force_expr,
+               kappa * xi ** _r(3, 2) + _r(3, 2) * A * kappa * sp.sqrt(xi) * xi_dot, "(2), (3)",
+               _PSS, r"\kappa \xi^{3/2} + \frac32 A\kappa\sqrt{\xi}~\frac{d\xi}{dt}"),
+    Derivation("elastic_coefficient", r"\text{coefficient of } \hat\xi^{3/2}",
+               elastic_coefficient, _r(5, 4), "(6)", _PSS, r"\frac54"),
+    Derivation("b_expr", "b", b_expr,
+               _r(3, 2) * _r(5, 4) ** _r(3, 5) * A * (kappa / m_eff) ** _r(2, 5) * g ** _r(1, 5),
+               "(6)", _PSS, r"\frac32\left(\frac54\right)^{3/5} A\left(\frac{\kappa}"
+               r"{m^{\rm eff}}\right)^{2/5} g^{1/5}"),
+    Derivation("xi0", r"\xi_0", xi0, (_r(5, 4) * m_eff / kappa) ** _r(2, 5) * g ** _r(4, 5), "(7)",
+               _PSS, r"\left(\frac54\frac{m^{\rm eff}}{\kappa}\right)^{2/5} g^{4/5}"),
+    Derivation("tau0", r"\tau_0", tau0, (_r(5, 4) * m_eff / kappa) ** _r(2, 5) * g ** _r(-1, 5),
+               "(7)", _PSS, r"\xi_0/g"),
+    Derivation("A (kappa/m_eff)^(2/5) g^(1/5), same material", r"A\left(\frac{\kappa}"
+               r"{m^{\rm eff}}\right)^{2/5} g^{1/5}",
+               (A * _k_over_m ** _r(2, 5) * g ** _r(1, 5)).subs(_E, _Ep_sym),
+               (2 * sp.pi) ** _r(-2, 5) * A * F_printed * g ** _r(1, 5) * _Ep_sym ** _r(2, 5),
+               "(8)", _PSS + r"; here E = Y/(rho (1 - nu^2))",
+               r"\left(2\pi\right)^{-2/5} A F(R_i,R_j)\, g^{1/5} \left(\frac{Y}"
+               r"{\rho\left(1-\nu^2\right)}\right)^{2/5}"),
+    Derivation("radius_function", "F(R_i, R_j)", radius_function, F_printed, "(9)", _PSS,
+               r"\frac{\left[R_iR_j/\left(R_i+R_j\right)\right]^{1/5}}{\left[R_i^3R_j^3/"
+               r"\left(R_i^3+R_j^3\right)\right]^{2/5}}"),
+    Derivation("F_homogeneity", r"F(\alpha R_i, \alpha R_j) / F(R_i, R_j)", F_homogeneity,
+               1 / alpha, "text after (9)", _PSS, r"\alpha^{-1}"),
+    Derivation("similarity_exponent(time=1)", r"t^\prime / t",
+               alpha ** similarity_exponent(0, 1, 0), sp.sqrt(alpha), "(10)", _PSS,
+               r"\sqrt{\alpha}"),
+    Derivation("kappa_over_m_factor", r"\frac{\kappa^\prime/(m^{\rm eff})^\prime}"
+               r"{\kappa/m^{\rm eff}}", kappa_over_m_factor, alpha ** _r(-3, 2), "(14)", _PSS,
+               r"\alpha^{-3/2}"),
+    Derivation("A_factor", r"A^\prime / A", A_factor, sp.sqrt(alpha), "(14), (15)", _PSS,
+               r"\sqrt{\alpha}"),
+    Derivation("elastic_constant_factor", r"\left(\frac{Y}{\rho(1-\nu^2)}\right)^\prime"
+               r"\Big/ \frac{Y}{\rho(1-\nu^2)}", elastic_constant_factor, alpha, "(15)", _PSS,
+               r"\alpha"),
+    Derivation("mu_factor", r"\mu^\prime / \mu", mu_factor, sp.Integer(1), "(18)", _PSS, "1"),
+    Derivation("gamma_t_factor", r"\gamma_t^\prime / \gamma_t", gamma_t_factor,
+               alpha ** _r(5, 2), None, "collide: the viscous branch F_t = gamma_t v_t of the "
+               "regularised friction scaled as eq. (16) requires (the paper gives no gamma_t)"),
+    Derivation("naive_b_exponent", r"\log_\alpha (b^\prime / b)\ \text{(naive)}",
+               naive_b_exponent, _r(-9, 10), None, "collide: from eqs. (8)-(9), F ~ 1/alpha "
+               "and g ~ sqrt(alpha); the paper states only the direction (alpha < 1 more damped)"),
+    Derivation("elastic_duration", r"\tau_c(b=0)/\tau_0", elastic_duration,
+               _r(4, 5) * sp.beta(_r(2, 5), _r(1, 2)), None,
+               "the elastic Hertz collision time (e.g. Schwager & Pöschel 2008)",
+               r"\frac45 B\left(\frac25, \frac12\right)"),
+    Derivation("restitution_c1", r"c_1 = -\left.\frac{de}{db}\right|_{b=0}", restitution_c1,
+               _r(4, 5) * sp.beta(_r(3, 5), _r(3, 2)), None,
+               "collide; Ramírez et al. (1999) print C_1 = 1.15344 = c_1 (5/4)^(3/5)",
+               r"\frac45 B\left(\frac35, \frac32\right)"),
+)
 
 
 if __name__ == "__main__":  # pragma: no cover - regenerates the numeric module

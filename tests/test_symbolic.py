@@ -119,3 +119,25 @@ def test_lowered_law_vectorises_numpy():
     x = np.linspace(0, 1, 5)
     out = gen.dimensionless_force(x, -np.ones(5), 0.3)
     assert out.dtype == np.float64 and out.shape == (5,)
+
+
+# --- the published pairs as one structure (also rendered on the docs' Derivations page) ---
+@pytest.mark.parametrize("d", s.DERIVATIONS, ids=lambda d: d.name)
+def test_each_derivation_matches_its_printed_form(d):
+    assert d.holds(), f"{d.name}: derived {d.derived} != printed {d.printed}"
+    assert d.derived_tex() and d.paper_tex()
+
+
+def test_derivations_cover_the_papers_equations():
+    numbered = {eq for d in s.DERIVATIONS if d.equation for eq in d.equation.replace(
+        "text after ", "").split(", ")}
+    assert numbered >= {"(2)", "(3)", "(6)", "(7)", "(8)", "(9)", "(10)", "(14)", "(15)", "(18)"}
+    assert len({d.name for d in s.DERIVATIONS}) == len(s.DERIVATIONS)
+
+
+def test_derivation_check_can_fail():
+    import dataclasses
+
+    b = next(d for d in s.DERIVATIONS if d.name == "b_expr")
+    wrong = dataclasses.replace(b, printed=b.printed * s.g ** sp.Rational(1, 5))
+    assert not wrong.holds()
