@@ -6,20 +6,20 @@ subclasses the built-in that a caller would expect (diffrax's pattern:
 bad input. The command line maps each class to one line and one exit code
 (:data:`EXIT_CODES`, used by :func:`collide.cli.main`).
 
-=========================  ==================  =====  ====================================
-class                      built-in base       exit   meaning
-=========================  ==================  =====  ====================================
-:class:`InputError`        ``ValueError``      2      bad input: names the parameter, its
-                                                      value and the valid range
-:class:`ResultsFolderError` ``ValueError``     2      a results folder that cannot be used
-                                                      (corrupt, locked, another run's)
-:class:`SolverError`       ``RuntimeError``    3      a numerical solve did not reach its
-                                                      end (carries diffrax's message)
-:class:`SimulationError`   ``RuntimeError``    3      a run stopped by a failure check; its
-                                                      last good checkpoint is kept
-:class:`ExternalToolError` ``RuntimeError``    4      LAMMPS (or another program) is
-                                                      missing or failed
-=========================  ==================  =====  ====================================
+===========================  ==================  =====  ====================================
+class                        built-in base       exit   meaning
+===========================  ==================  =====  ====================================
+:class:`InputError`          ``ValueError``      2      bad input: names the parameter, its
+                                                        value and the valid range
+:class:`ResultsFolderError`  ``ValueError``      2      a results folder that cannot be used
+                                                        (corrupt, locked, another run's)
+:class:`SolverError`         ``RuntimeError``    3      a numerical solve did not reach its
+                                                        end (carries diffrax's message)
+:class:`SimulationError`     ``RuntimeError``    3      a run stopped by a failure check; its
+                                                        last good checkpoint is kept
+:class:`ExternalToolError`   ``RuntimeError``    4      LAMMPS (or another program) is
+                                                        missing or failed
+===========================  ==================  =====  ====================================
 
 Ctrl-C exits 130 (128 + SIGINT).
 """

@@ -50,6 +50,9 @@ __all__ = [
     "normal_force_expr", "hertz_energy_expr", "dimensionless_force_expr",
     "dimensionless_rhs_expr", "tangential_force_expr", "normal_force_clipped_expr", "generate_source",
     "elastic_duration", "restitution_c1", "Derivation", "DERIVATIONS",
+    # the regularised form of eq. (6) used by collide.ode and collide.reference
+    "sigma", "y_reg", "regularised_rhs_exprs", "regularised_force_expr", "elastic_potential_expr",
+    "dissipation_expr", "regularised_dissipation_expr", "regularised_twice_potential_expr",
 ]
 
 # --- symbols -----------------------------------------------------------------

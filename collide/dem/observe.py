@@ -83,7 +83,7 @@ class Profiles:
         Mass-weighted mean velocity of the spheres whose centres lie in the bin [m/s]
         (NaN where a bin held no centre).
     temperature : ndarray, shape (b,)
-        Granular temperature per degree of freedom, <|v - u|^2>/2 [m^2/s^2].
+        Granular temperature per degree of freedom, ``<|v - u|^2>/2`` [m^2/s^2].
     n_frames : int
         Frames averaged.
     """
