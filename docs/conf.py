@@ -5,6 +5,7 @@ Build: ``pip install -e '.[docs]'`` then
 """
 
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -71,12 +72,14 @@ suppress_warnings = ["myst.header"]
 
 # --- tutorials (sphinx-gallery runs every examples/*.py and keeps its figures) ---------------
 # Tutorials written but not executed yet; the lead flips this when their API lands.
-NOT_EXECUTED_TUTORIALS = []
+NOT_EXECUTED_TUTORIALS = ["tut_3_calibrate_A.py"]  # needs collide.calibrate (issue 10)
 sphinx_gallery_conf = {
     "examples_dirs": str(DOCS.parent / "examples"),
     "gallery_dirs": "tutorials",
-    "filename_pattern": r"/tut_",
-    "ignore_pattern": "|".join([r"__init__\.py"] + [rf"/{n}" for n in NOT_EXECUTED_TUTORIALS]),
+    # files matching are executed; the others are rendered (code and text) without running
+    "filename_pattern": "/" + "".join(rf"(?!{re.escape(n)})" for n in NOT_EXECUTED_TUTORIALS)
+    + "tut_",
+    "ignore_pattern": r"__init__\.py",
     "download_all_examples": False,
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
