@@ -365,15 +365,16 @@ class Derivation:
         return sp.simplify(self.derived - self.printed) == 0
 
     def derived_tex(self) -> str:
-        """LaTeX of the derived expression."""
-        return sp.latex(self.derived)
+        """LaTeX of the derived expression, in the paper's notation."""
+        return sp.latex(self.derived, symbol_names=_LATEX_NAMES)
 
     def paper_tex(self) -> str:
         """LaTeX of the printed form: ``printed_tex`` when given, else of ``printed``."""
-        return self.printed_tex or sp.latex(self.printed)
+        return self.printed_tex or sp.latex(self.printed, symbol_names=_LATEX_NAMES)
 
 
 _PSS = "Pöschel, Salueña & Schwager (2001)"
+_LATEX_NAMES = {xi_dot: r"\dot\xi", m_eff: r"m^{\rm eff}", R_eff: r"R^{\rm eff}"}
 _r = sp.Rational
 _Ep_sym = sp.Symbol("E", positive=True)  # Y/(rho (1-nu^2)) in eq. (8)
 

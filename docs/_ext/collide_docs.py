@@ -203,8 +203,11 @@ def write_api_pages(app, config=None) -> None:
              "(2001); units are SI at the API. Names re-exported by a package "
              "(``collide.restitution``, ``collide.dem.run``) are documented where they are "
              "defined and linked from the package's page.", "",
-             ".. toctree::", "   :maxdepth: 1", ""]
-    index += [f"   {m}" for m in modules if m.count(".") <= 1] + [""]
+             ".. toctree::", "   :hidden:", "", "   collide", "",
+             ".. list-table::", "   :widths: 30 70", ""]
+    for m in modules:
+        index += [f"   * - :mod:`{m}`", f"     - {_summary(importlib.import_module(m))}"]
+    index += [""]
     text = "\n".join(index)
     wanted.add("index.rst")
     if not (out / "index.rst").exists() or (out / "index.rst").read_text() != text:
@@ -334,6 +337,48 @@ def escape_bars(app, what, name, obj, options, lines):
             block_indent = indent
 
 
+# --- the command line ---------------------------------------------------------------------
+class CommandLine(SphinxDirective):
+    """``collide --help`` and every subcommand's help, from the parser itself."""
+
+    def run(self):
+        import argparse
+        import os
+
+        from collide import cli
+        from collide.errors import EXIT_CODES
+
+        os.environ["COLUMNS"] = "92"
+        parser = cli.build_parser()
+        rst = ["``collide``", "^^^^^^^^^^^", "", "::", ""]
+        rst += ["   " + ln for ln in parser.format_help().splitlines()] + [""]
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+
+        def walk(prefix, action):
+            for name, sub in action.choices.items():
+                title = f"``{prefix} {name}``"
+                yield title, sub
+                for inner in sub._actions:
+                    if isinstance(inner, argparse._SubParsersAction):
+                        yield from walk(f"{prefix} {name}", inner)
+
+        for action in subs:
+            for title, sub in walk("collide", action):
+                rst += [title, "^" * len(title), "", "::", ""]
+                rst += ["   " + ln for ln in sub.format_help().splitlines()] + [""]
+        rst += ["Exit codes", "^^^^^^^^^^", "", ".. list-table::", "   :header-rows: 1", "",
+                "   * - error", "     - exit code"]
+        for exc, code in (EXIT_CODES.items() if isinstance(EXIT_CODES, dict) else EXIT_CODES):
+            name = getattr(exc, "__name__", str(exc))
+            rst += [f"   * - ``{name}``", f"     - {code}"]
+        rst += [""]
+        node = nodes.section()
+        node.document = self.state.document
+        self.state.nested_parse(StringList(rst, source="collide.cli.build_parser"),
+                                self.content_offset, node, match_titles=True)
+        return node.children
+
+
 # --- README includes -------------------------------------------------------------------
 _LINK = re.compile(r"(\]\()([^)#\s]+)(#[^)]*)?\)")
 
@@ -368,6 +413,7 @@ def rewrite_readme_links(app, relative_path, parent_docname, content):
 
 def setup(app):
     app.add_directive("derivations", Derivations)
+    app.add_directive("collide-command-line", CommandLine)
     app.connect("config-inited", write_api_pages)  # before the sources are collected
     app.connect("missing-reference", resolve_reexport)
     app.connect("autodoc-process-docstring", escape_bars, priority=100)
