@@ -7,80 +7,272 @@ from math import copysign
 
 
 def sphere_mass(rho, R_i):
-    """Mass (4/3) pi rho R^3 [kg]."""
+    r"""Mass (4/3) pi rho R^3 [kg].
+
+    .. math:: \frac{4 \pi R_{i}^{3} \rho}{3}
+
+    Parameters
+    ----------
+    rho : float or array
+        Density [kg/m^3].
+    R_i : float or array
+        Radius of sphere i [m].
+    """
     return (4/3)*3.141592653589793*R_i**3*rho
 
 
 def effective_radius(R_i, R_j):
-    """R_i R_j/(R_i+R_j) [m]."""
+    r"""R_i R_j/(R_i+R_j) [m].
+
+    .. math:: \frac{R_{i} R_{j}}{R_{i} + R_{j}}
+
+    Parameters
+    ----------
+    R_i : float or array
+        Radius of sphere i [m].
+    R_j : float or array
+        Radius of sphere j [m].
+    """
     return R_i*R_j/(R_i + R_j)
 
 
 def effective_mass(m_i, m_j):
-    """m_i m_j/(m_i+m_j) [kg]."""
+    r"""m_i m_j/(m_i+m_j) [kg].
+
+    .. math:: \frac{m_{i} m_{j}}{m_{i} + m_{j}}
+
+    Parameters
+    ----------
+    m_i : float or array
+        Mass of sphere i [kg].
+    m_j : float or array
+        Mass of sphere j [kg].
+    """
     return m_i*m_j/(m_i + m_j)
 
 
 def hertz_kappa(Y_i, nu_i, Y_j, nu_j, R_eff):
-    """Hertz prefactor kappa [N/m^(3/2)], eq. (2), for two materials."""
+    r"""Hertz prefactor kappa [N/m^(3/2)], eq. (2), for two materials.
+
+    .. math:: \frac{4 \sqrt{R^{\rm eff}}}{3 \left(\frac{1 - \nu_{j}^{2}}{Y_{j}} + \frac{1 - \nu_{i}^{2}}{Y_{i}}\right)}
+
+    Parameters
+    ----------
+    Y_i : float or array
+        Young modulus of sphere i [Pa].
+    nu_i : float or array
+        Poisson ratio of sphere i.
+    Y_j : float or array
+        Young modulus of sphere j [Pa].
+    nu_j : float or array
+        Poisson ratio of sphere j.
+    R_eff : float or array
+        Effective radius R_i R_j/(R_i + R_j) [m].
+    """
     return (4/3)*R_eff**(1/2)/((1 - nu_j**2)/Y_j + (1 - nu_i**2)/Y_i)
 
 
 def xi0(m_eff, kappa, g):
-    """Characteristic compression xi_0 [m], eq. (7)."""
+    r"""Characteristic compression xi_0 [m], eq. (7).
+
+    .. math:: \frac{\sqrt[5]{2} \cdot 5^{\frac{2}{5}} g^{\frac{4}{5}} \left(m^{\rm eff}\right)^{\frac{2}{5}}}{2 \kappa^{\frac{2}{5}}}
+
+    Parameters
+    ----------
+    m_eff : float or array
+        Effective mass m_i m_j/(m_i + m_j) [kg].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    g : float or array
+        Impact speed [m/s] (the paper's impact rate g).
+    """
     return (1/2)*2**(1/5)*5**(2/5)*g**(4/5)*m_eff**(2/5)/kappa**(2/5)
 
 
 def tau0(m_eff, kappa, g):
-    """Characteristic time tau_0 [s], eq. (7)."""
+    r"""Characteristic time tau_0 [s], eq. (7).
+
+    .. math:: \frac{\sqrt[5]{2} \cdot 5^{\frac{2}{5}} \left(m^{\rm eff}\right)^{\frac{2}{5}}}{2 \sqrt[5]{g} \kappa^{\frac{2}{5}}}
+
+    Parameters
+    ----------
+    m_eff : float or array
+        Effective mass m_i m_j/(m_i + m_j) [kg].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    g : float or array
+        Impact speed [m/s] (the paper's impact rate g).
+    """
     return (1/2)*2**(1/5)*5**(2/5)*m_eff**(2/5)/(g**(1/5)*kappa**(2/5))
 
 
 def damping_b(A, kappa, m_eff, g):
-    """Dimensionless damping b of eq. (6) (A [s], kappa, m_eff [kg], g [m/s])."""
+    r"""Dimensionless damping b of eq. (6) (A [s], kappa, m_eff [kg], g [m/s]).
+
+    .. math:: \frac{3 \cdot 2^{\frac{4}{5}} \cdot 5^{\frac{3}{5}} A \sqrt[5]{g} \kappa^{\frac{2}{5}}}{8 \left(m^{\rm eff}\right)^{\frac{2}{5}}}
+
+    Parameters
+    ----------
+    A : float or array
+        Dissipative constant of eq. (3) [s].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    m_eff : float or array
+        Effective mass m_i m_j/(m_i + m_j) [kg].
+    g : float or array
+        Impact speed [m/s] (the paper's impact rate g).
+    """
     return (3/8)*2**(4/5)*5**(3/5)*A*g**(1/5)*kappa**(2/5)/m_eff**(2/5)
 
 
 def radius_F(R_i, R_j):
-    """Radius function F(R_i, R_j), eq. (9)."""
+    r"""Radius function F(R_i, R_j), eq. (9).
+
+    .. math:: \frac{\left(R_{i}^{3} + R_{j}^{3}\right)^{\frac{2}{5}}}{R_{i} R_{j} \sqrt[5]{R_{i} + R_{j}}}
+
+    Parameters
+    ----------
+    R_i : float or array
+        Radius of sphere i [m].
+    R_j : float or array
+        Radius of sphere j [m].
+    """
     return (R_i**3 + R_j**3)**(2/5)/(R_i*R_j*(R_i + R_j)**(1/5))
 
 
 def normal_force(xi, xi_dot, kappa, A):
-    """Viscoelastic normal force [N], eqs. (2)-(3), not yet clipped at zero."""
+    r"""Viscoelastic normal force [N], eqs. (2)-(3), not yet clipped at zero.
+
+    .. math:: \frac{3 A \kappa \sqrt{\xi} \dot\xi}{2} + \kappa \xi^{\frac{3}{2}}
+
+    Parameters
+    ----------
+    xi : float or array
+        Compression (overlap) xi >= 0 [m].
+    xi_dot : float or array
+        Compression rate dxi/dt [m/s].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    A : float or array
+        Dissipative constant of eq. (3) [s].
+    """
     return (3/2)*A*kappa*xi**(1/2)*xi_dot + kappa*xi**(3/2)
 
 
 def normal_force_clipped(xi, xi_dot, kappa, A):
-    """Viscoelastic normal force [N] clipped at zero (never attractive)."""
+    r"""Viscoelastic normal force [N] clipped at zero (never attractive).
+
+    .. math:: \max\left(0, \frac{3 A \kappa \sqrt{\xi} \dot\xi}{2} + \kappa \xi^{\frac{3}{2}}\right)
+
+    Parameters
+    ----------
+    xi : float or array
+        Compression (overlap) xi >= 0 [m].
+    xi_dot : float or array
+        Compression rate dxi/dt [m/s].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    A : float or array
+        Dissipative constant of eq. (3) [s].
+    """
     return max(0, (3/2)*A*kappa*xi**(1/2)*xi_dot + kappa*xi**(3/2))
 
 
 def tangential_force(v_t, gamma_t, mu, F_n):
-    """Regularised Coulomb force [N]: -sign(v_t) min(gamma_t |v_t|, mu F_n)."""
+    r"""Regularised Coulomb force [N]: -sign(v_t) min(gamma_t |v_t|, mu F_n).
+
+    .. math:: - \operatorname{sign}{\left(v_{t} \right)} \min\left(F_{n} \mu, \gamma_{t} \left|{v_{t}}\right|\right)
+
+    Parameters
+    ----------
+    v_t : float or array
+        Relative tangential velocity of the contact point [m/s].
+    gamma_t : float or array
+        Tangential regularisation (viscous) coefficient [N s/m].
+    mu : float or array
+        Coulomb friction coefficient.
+    F_n : float or array
+        Normal force [N], >= 0.
+    """
     return -(0.0 if v_t == 0 else copysign(1, v_t))*min(F_n*mu, gamma_t*abs(v_t))
 
 
 def sphere_inertia(m_i, R_i):
-    """Moment of inertia (2/5) m R^2 of a solid sphere [kg m^2]."""
+    r"""Moment of inertia (2/5) m R^2 of a solid sphere [kg m^2].
+
+    .. math:: \frac{2 R_{i}^{2} m_{i}}{5}
+
+    Parameters
+    ----------
+    m_i : float or array
+        Mass of sphere i [kg].
+    R_i : float or array
+        Radius of sphere i [m].
+    """
     return (2/5)*m_i*R_i**2
 
 
 def elastic_duration(m_eff, kappa, g):
-    """Duration [s] of an elastic Hertz collision, (4/5) B(2/5, 1/2) tau_0 (eq. 7)."""
+    r"""Duration [s] of an elastic Hertz collision, (4/5) B(2/5, 1/2) tau_0 (eq. 7).
+
+    .. math:: \frac{1.4716375921623523 \sqrt[5]{2} \cdot 5^{\frac{2}{5}} \left(m^{\rm eff}\right)^{\frac{2}{5}}}{\sqrt[5]{g} \kappa^{\frac{2}{5}}}
+
+    Parameters
+    ----------
+    m_eff : float or array
+        Effective mass m_i m_j/(m_i + m_j) [kg].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    g : float or array
+        Impact speed [m/s] (the paper's impact rate g).
+    """
     return 1.4716375921623523*2**(1/5)*5**(2/5)*m_eff**(2/5)/(g**(1/5)*kappa**(2/5))
 
 
 def hertz_energy(xi, kappa):
-    """Elastic energy (2/5) kappa xi^(5/2) [J]."""
+    r"""Elastic energy (2/5) kappa xi^(5/2) [J].
+
+    .. math:: \frac{2 \kappa \xi^{\frac{5}{2}}}{5}
+
+    Parameters
+    ----------
+    xi : float or array
+        Compression (overlap) xi >= 0 [m].
+    kappa : float or array
+        Hertz prefactor of eq. (2) [N/m^(3/2)].
+    """
     return (2/5)*kappa*xi**(5/2)
 
 
 def dimensionless_force(x, v, b):
-    """Total normal force of eq. (6) in units of m_eff xi_0/tau_0^2 (not clipped)."""
+    r"""Total normal force of eq. (6) in units of m_eff xi_0/tau_0^2 (not clipped).
+
+    .. math:: b v \sqrt{x} + \frac{5 x^{\frac{3}{2}}}{4}
+
+    Parameters
+    ----------
+    x : float or array
+        Dimensionless compression xi/xi_0 of eq. (6).
+    v : float or array
+        Dimensionless compression rate dx/dtau of eq. (6).
+    b : float or array
+        Dimensionless damping of eq. (6).
+    """
     return b*v*x**(1/2) + (5/4)*x**(3/2)
 
 
 def dimensionless_rhs(x, v, b):
-    """x'' of eq. (6)."""
+    r"""x'' of eq. (6).
+
+    .. math:: - b v \sqrt{x} - \frac{5 x^{\frac{3}{2}}}{4}
+
+    Parameters
+    ----------
+    x : float or array
+        Dimensionless compression xi/xi_0 of eq. (6).
+    v : float or array
+        Dimensionless compression rate dx/dtau of eq. (6).
+    b : float or array
+        Dimensionless damping of eq. (6).
+    """
     return -b*v*x**(1/2) - 5/4*x**(3/2)

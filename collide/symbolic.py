@@ -263,8 +263,35 @@ def generate_source() -> str:
         arglist = ", ".join(str(a) for a in args)
         # sphere_inertia is an unevaluated product: print it in its written order
         body = (ordered if name == "sphere_inertia" else printer).doprint(expr)
-        lines += ["", f"def {name}({arglist}):", f'    """{doc}"""', f"    return {body}", ""]
+        tex = sp.latex(expr, symbol_names=_LATEX_NAMES)
+        docs = [f'    r"""{doc}', "", f"    .. math:: {tex}", "", "    Parameters",
+                "    ----------"]
+        for a in args:
+            docs += [f"    {a} : float or array", f"        {_ARG_DOCS[a]}"]
+        docs += ['    """']
+        lines += ["", f"def {name}({arglist}):", *docs, f"    return {body}", ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+#: What each argument of a generated function is, with its unit (for the docstrings).
+_ARG_DOCS = {
+    rho: "Density [kg/m^3].", R_i: "Radius of sphere i [m].", R_j: "Radius of sphere j [m].",
+    m_i: "Mass of sphere i [kg].", m_j: "Mass of sphere j [kg].",
+    Y_i: "Young modulus of sphere i [Pa].", Y_j: "Young modulus of sphere j [Pa].",
+    nu_i: "Poisson ratio of sphere i.", nu_j: "Poisson ratio of sphere j.",
+    R_eff: "Effective radius R_i R_j/(R_i + R_j) [m].",
+    m_eff: "Effective mass m_i m_j/(m_i + m_j) [kg].",
+    kappa: "Hertz prefactor of eq. (2) [N/m^(3/2)].",
+    g: "Impact speed [m/s] (the paper's impact rate g).",
+    A: "Dissipative constant of eq. (3) [s].",
+    xi: "Compression (overlap) xi >= 0 [m].", xi_dot: "Compression rate dxi/dt [m/s].",
+    v_t: "Relative tangential velocity of the contact point [m/s].",
+    gamma_t: "Tangential regularisation (viscous) coefficient [N s/m].",
+    mu: "Coulomb friction coefficient.", F_n: "Normal force [N], >= 0.",
+    x: "Dimensionless compression xi/xi_0 of eq. (6).",
+    v: "Dimensionless compression rate dx/dtau of eq. (6).",
+    b: "Dimensionless damping of eq. (6).",
+}
 
 
 # === appended for issue 3 (collide/collision.py): regularised eq. (6) and c1 =========

@@ -82,3 +82,10 @@ ax.legend()
 ref = profiles["original"].solid_fraction
 for label, p in profiles.items():
     print(f"{label:18s} RMS Δφ vs original = {np.sqrt(np.mean((p.solid_fraction - ref)**2)):.4f}")
+
+# %%
+# The results folders were temporary; a real study keeps them (they are what a later call
+# resumes from and what ``folder_profiles`` reads).
+import shutil
+
+shutil.rmtree(work)

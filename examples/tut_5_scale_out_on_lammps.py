@@ -76,3 +76,9 @@ else:
     ax.set_ylabel("height above the base [m]")
     ax.set_title(f"100-sphere chute, profile over {T_AVG:g}–{T:g} s")
     ax.legend()
+
+# %%
+# The export and both runs were written to a temporary folder:
+import shutil
+
+shutil.rmtree(work)
