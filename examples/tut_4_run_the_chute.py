@@ -24,7 +24,7 @@ import numpy as np
 import collide
 from collide.dem import folder_profiles, run, suggest_timestep
 
-T, T_AVG = 3.0, 1.5  # run 3 s; average the profile over [1.5 s, 3 s]
+T, T_AVG = 2.0, 1.0  # run 2 s; average the profile over [1 s, 2 s]
 scene = collide.chute_scene(n_particles=100, length=1.0, duration=T, output_interval=0.05,
                             checkpoint_interval=1.0)
 scene = scene.replace(dt=suggest_timestep(scene, 24))
@@ -35,10 +35,10 @@ print(f"{scene.n} spheres, {scene.n_base} base spheres, dt = {scene.dt:.3e} s")
 # ----------------------
 # :func:`collide.dem.run` writes a results folder (scene, code version, checkpoints, series,
 # frames) and shows a tqdm progress bar on stderr. A run killed at any moment resumes from
-# its last checkpoint; here we stop after 1.5 s and call again with the full duration, which
+# its last checkpoint; here we stop after 1 s and call again with the full duration, which
 # continues the same run.
 work = Path(tempfile.mkdtemp(prefix="collide-chute-"))
-first = run(scene, 1.5, work / "original", progress=True)
+first = run(scene, 1.0, work / "original", progress=True)
 print(f"stopped at t = {first.state.time:g} s after {first.state.step} steps")
 resumed = run(scene, T, work / "original", progress=True)
 print(f"resumed from t = {resumed.resumed_from:g} s, now at t = {resumed.state.time:g} s, "
