@@ -190,6 +190,16 @@ def similarity_exponent(length: int | sp.Rational, time=0, mass=0) -> sp.Expr:
     Lengths scale as alpha; time follows from eq. (10) (gravity fixed):
     ``d^2(alpha x)/dt'^2 = d^2x/dt^2`` gives t' = sqrt(alpha) t; masses follow
     from fixed density, ``M L^-3`` invariant. Hence p = a + b/2 + 3c.
+
+    Parameters
+    ----------
+    length, time, mass : int or sympy.Rational
+        The exponents a, b, c of length, time and mass in the quantity's dimension.
+
+    Returns
+    -------
+    sympy.Expr
+        The exponent p (a rational number).
     """
     tp = sp.Symbol("tp", positive=True)
     (t_fac,) = sp.solve(sp.Eq(alpha / tp**2, 1), tp)  # eq. (10)
@@ -360,7 +370,7 @@ regularised_twice_potential_expr = sp.expand(2 * _regularise(elastic_potential_e
 class Derivation:
     """One derived expression next to the form printed in the paper.
 
-    Attributes
+    Parameters
     ----------
     name : str
         What is derived (the attribute of this module, or how it is built from them).

@@ -61,9 +61,12 @@ numpydoc_xref_aliases.update(xref_aliases())
 numpydoc_xref_ignore = {"optional", "or", "of", "default", "shape", "the", "same", "as",
                         "and", "to", "in", "a", "an", "with", "each", "one", "per", "None"}
 # a public name without a docstring, or a docstring listing a parameter the signature lacks,
-# fails (PR01, every parameter listed, is the next step: 104 docstrings miss some today)
+# fails; PR01 (every parameter listed) applies to collide_strict_modules below
 numpydoc_validation_checks = {"GL08", "PR02", "PR10"}
 numpydoc_validation_exclude = {r"\.__\w+__$", r"^collide\.cli\."}
+# modules whose every function and class must list all its parameters (PR01); add a module
+# once its docstrings are complete (95 docstrings elsewhere still miss some, see docs/README.md)
+collide_strict_modules = ["collide.symbolic", "collide.contact"]
 
 # --- Markdown (the READMEs are included, not copied) ---------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath"]

@@ -379,6 +379,27 @@ class CommandLine(SphinxDirective):
         return node.children
 
 
+def check_parameters_listed(app, what, name, obj, options, lines):
+    """numpydoc's PR01 (every parameter listed) for the modules in ``collide_strict_modules``:
+    a ratchet, extended module by module as their docstrings are completed."""
+    if what not in ("function", "class", "method"):
+        return
+    modname = getattr(obj, "__module__", "") or ""
+    if not any(name.startswith(m + ".") for m in app.config.collide_strict_modules):
+        return
+    from numpydoc.validate import validate
+    from sphinx.util import logging
+
+    try:
+        errors = validate(name)["errors"]
+    except Exception:  # not importable by name (e.g. a re-export): checked at its home
+        return
+    for code, message in errors:
+        if code == "PR01":
+            logging.getLogger(__name__).warning(f"{name}: {code}: {message} ({modname})",
+                                                type="collide", subtype="PR01")
+
+
 # --- README includes -------------------------------------------------------------------
 _LINK = re.compile(r"(\]\()([^)#\s]+)(#[^)]*)?\)")
 
@@ -412,6 +433,8 @@ def rewrite_readme_links(app, relative_path, parent_docname, content):
 
 
 def setup(app):
+    app.add_config_value("collide_strict_modules", [], "env")
+    app.connect("autodoc-process-docstring", check_parameters_listed)
     app.add_directive("derivations", Derivations)
     app.add_directive("collide-command-line", CommandLine)
     app.connect("config-inited", write_api_pages)  # before the sources are collected
