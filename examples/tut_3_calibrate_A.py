@@ -17,7 +17,6 @@ clamped wooden mallet face (Gugan 2000; ten points, 0.5–6 m/s).
 # its ``#`` header); ``collide.calibrate.read_csv`` returns speeds [m/s], e and the
 # uncertainty of e (None: the experimenter gave none).
 import matplotlib.pyplot as plt
-import numpy as np
 
 import collide
 from collide import calibrate

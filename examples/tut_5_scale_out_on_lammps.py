@@ -26,8 +26,14 @@ import numpy as np
 
 import collide
 from collide.dem import run, suggest_timestep
-from collide.export import (density_profile_of, find_lmp, lammps, lammps_frames, profile_noise,
-                            run_lammps)
+from collide.export import (
+    density_profile_of,
+    find_lmp,
+    lammps,
+    lammps_frames,
+    profile_noise,
+    run_lammps,
+)
 
 T, T_AVG = 3.0, 1.0
 scene = collide.chute_scene(n_particles=100, length=1.0, duration=T, output_interval=0.05)
