@@ -67,12 +67,16 @@ runs = {"original": (work / "original", 1.0),
 
 # %%
 # The density profile (solid fraction against height above the base) averaged over the
-# second half of the run; a scaled system is compared at heights / α and times · √α.
+# second half of the run; a scaled system is compared at heights / α and times · √α. Two
+# seconds are the start of the flow (the spheres have settled from their lattice and are
+# still accelerating), not its steady state: the paper's comparison, ``collide reproduce``,
+# averages 25–50 s of 1000 spheres. The correctly scaled run repeats the original exactly
+# (α = 1/4 multiplies every input by a power of two); the naive one already differs.
 fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
 profiles = {}
 for (label, (folder, a)), style in zip(runs.items(), ["k-", "C0--", "C3-."]):
     p = folder_profiles(folder, T_AVG * np.sqrt(a), T * np.sqrt(a),
-                        bin_width=0.01 * a, height=0.6 * a)
+                        bin_width=0.01 * a, height=2.0 * a)
     profiles[label] = p
     ax.plot(p.solid_fraction, p.height / a, style, lw=2 if label == "original" else 1.5,
             label=label)

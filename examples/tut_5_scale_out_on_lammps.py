@@ -64,7 +64,7 @@ else:
     # statistics, not trajectories. The noise band is the spread between time windows of
     # the LAMMPS run (:func:`collide.export.profile_noise`).
     frames_l = lammps_frames(work / "lammps")
-    height, bw = 0.6, 0.01
+    height, bw = 2.0, 0.01  # [m]: above the highest sphere
     p_l = density_profile_of(frames_l, t_min=T_AVG, bin_width=bw, height=height)
     p_c = density_profile_of(ours.frames, t_min=T_AVG, bin_width=bw, height=height)
     z, mean, noise = profile_noise(frames_l, t_min=T_AVG, windows=4, bin_width=bw,
