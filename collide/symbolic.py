@@ -25,9 +25,16 @@ naive_b_exponent
     How b changes under naive (length-only) scaling: ``alpha^(-9/10)``.
 similarity_exponent
     The rule of dimensions: ``L^a T^b M^c`` scales as ``alpha^(a + b/2 + 3c)``.
+elastic_duration, restitution_c1
+    tau_c(b = 0) = (4/5) B(2/5, 1/2) and c1 of e = 1 - c1 b + O(b^2), (4/5) B(3/5, 3/2).
+Derivation, DERIVATIONS
+    Each derived expression next to the form printed in the paper and its equation
+    number: what the tests compare and the documentation's Derivations page shows.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
@@ -42,6 +49,10 @@ __all__ = [
     "Y_factor", "mu_factor", "gamma_t_factor", "naive_b_exponent", "similarity_exponent",
     "normal_force_expr", "hertz_energy_expr", "dimensionless_force_expr",
     "dimensionless_rhs_expr", "tangential_force_expr", "normal_force_clipped_expr", "generate_source",
+    "elastic_duration", "restitution_c1", "Derivation", "DERIVATIONS",
+    # the regularised form of eq. (6) used by collide.ode and collide.reference
+    "sigma", "y_reg", "regularised_rhs_exprs", "regularised_force_expr", "elastic_potential_expr",
+    "dissipation_expr", "regularised_dissipation_expr", "regularised_twice_potential_expr",
 ]
 
 # --- symbols -----------------------------------------------------------------
@@ -179,6 +190,16 @@ def similarity_exponent(length: int | sp.Rational, time=0, mass=0) -> sp.Expr:
     Lengths scale as alpha; time follows from eq. (10) (gravity fixed):
     ``d^2(alpha x)/dt'^2 = d^2x/dt^2`` gives t' = sqrt(alpha) t; masses follow
     from fixed density, ``M L^-3`` invariant. Hence p = a + b/2 + 3c.
+
+    Parameters
+    ----------
+    length, time, mass : int or sympy.Rational
+        The exponents a, b, c of length, time and mass in the quantity's dimension.
+
+    Returns
+    -------
+    sympy.Expr
+        The exponent p (a rational number).
     """
     tp = sp.Symbol("tp", positive=True)
     (t_fac,) = sp.solve(sp.Eq(alpha / tp**2, 1), tp)  # eq. (10)
@@ -252,8 +273,35 @@ def generate_source() -> str:
         arglist = ", ".join(str(a) for a in args)
         # sphere_inertia is an unevaluated product: print it in its written order
         body = (ordered if name == "sphere_inertia" else printer).doprint(expr)
-        lines += ["", f"def {name}({arglist}):", f'    """{doc}"""', f"    return {body}", ""]
+        tex = sp.latex(expr, symbol_names=_LATEX_NAMES)
+        docs = [f'    r"""{doc}', "", f"    .. math:: {tex}", "", "    Parameters",
+                "    ----------"]
+        for a in args:
+            docs += [f"    {a} : float or array", f"        {_ARG_DOCS[a]}"]
+        docs += ['    """']
+        lines += ["", f"def {name}({arglist}):", *docs, f"    return {body}", ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+#: What each argument of a generated function is, with its unit (for the docstrings).
+_ARG_DOCS = {
+    rho: "Density [kg/m^3].", R_i: "Radius of sphere i [m].", R_j: "Radius of sphere j [m].",
+    m_i: "Mass of sphere i [kg].", m_j: "Mass of sphere j [kg].",
+    Y_i: "Young modulus of sphere i [Pa].", Y_j: "Young modulus of sphere j [Pa].",
+    nu_i: "Poisson ratio of sphere i.", nu_j: "Poisson ratio of sphere j.",
+    R_eff: "Effective radius R_i R_j/(R_i + R_j) [m].",
+    m_eff: "Effective mass m_i m_j/(m_i + m_j) [kg].",
+    kappa: "Hertz prefactor of eq. (2) [N/m^(3/2)].",
+    g: "Impact speed [m/s] (the paper's impact rate g).",
+    A: "Dissipative constant of eq. (3) [s].",
+    xi: "Compression (overlap) xi >= 0 [m].", xi_dot: "Compression rate dxi/dt [m/s].",
+    v_t: "Relative tangential velocity of the contact point [m/s].",
+    gamma_t: "Tangential regularisation (viscous) coefficient [N s/m].",
+    mu: "Coulomb friction coefficient.", F_n: "Normal force [N], >= 0.",
+    x: "Dimensionless compression xi/xi_0 of eq. (6).",
+    v: "Dimensionless compression rate dx/dtau of eq. (6).",
+    b: "Dimensionless damping of eq. (6).",
+}
 
 
 # === appended for issue 3 (collide/collision.py): regularised eq. (6) and c1 =========
@@ -314,6 +362,118 @@ dissipation_expr = sp.simplify(-v * (dimensionless_rhs_expr
 regularised_dissipation_expr = sp.expand(2 * y_reg * _regularise(dissipation_expr) / b)
 #: 2 U(x) at x = y^2: y^5 (with e^2 = 1 - 2 b D - 2 U(x_end), D = int 2 y^2 v^2 dsigma).
 regularised_twice_potential_expr = sp.expand(2 * _regularise(elastic_potential_expr))
+
+
+
+# === what is derived against what is printed ====================================
+@dataclass(frozen=True)
+class Derivation:
+    """One derived expression next to the form printed in the paper.
+
+    Parameters
+    ----------
+    name : str
+        What is derived (the attribute of this module, or how it is built from them).
+    symbol : str
+        LaTeX of the left-hand side, e.g. ``\\xi_0``.
+    derived : sympy.Expr
+        The expression derived in this module.
+    printed : sympy.Expr
+        The form printed in the paper (or the literature), typed in independently.
+    equation : str or None
+        The paper's equation number, e.g. ``"(7)"``; None where the paper prints no
+        formula (collide's own derivation, see ``source``).
+    source : str
+        Where the printed form comes from.
+    printed_tex : str
+        The printed form as the paper typesets it (LaTeX); default the LaTeX of ``printed``.
+    """
+
+    name: str
+    symbol: str
+    derived: sp.Expr
+    printed: sp.Expr
+    equation: str | None
+    source: str
+    printed_tex: str = ""
+
+    def holds(self) -> bool:
+        """True when ``simplify(derived - printed)`` is zero."""
+        return sp.simplify(self.derived - self.printed) == 0
+
+    def derived_tex(self) -> str:
+        """LaTeX of the derived expression, in the paper's notation."""
+        return sp.latex(self.derived, symbol_names=_LATEX_NAMES)
+
+    def paper_tex(self) -> str:
+        """LaTeX of the printed form: ``printed_tex`` when given, else of ``printed``."""
+        return self.printed_tex or sp.latex(self.printed, symbol_names=_LATEX_NAMES)
+
+
+_PSS = "Pöschel, Salueña & Schwager (2001)"
+_LATEX_NAMES = {xi_dot: r"\dot\xi", m_eff: r"m^{\rm eff}", R_eff: r"R^{\rm eff}"}
+_r = sp.Rational
+_Ep_sym = sp.Symbol("E", positive=True)  # Y/(rho (1-nu^2)) in eq. (8)
+
+#: Every derived expression with the form printed in the paper, in the paper's order.
+#: ``tests/test_symbolic.py`` checks each pair; the documentation renders them.
+DERIVATIONS: tuple[Derivation, ...] = (
+    Derivation("kappa_expr (equal materials)", r"\kappa",
+               kappa_expr.subs({Y_i: Y, Y_j: Y, nu_i: nu, nu_j: nu}),
+               2 * Y / (3 * (1 - nu**2)) * sp.sqrt(R_eff), "(2)", _PSS,
+               r"\frac{2Y}{3\left(1-\nu^2\right)}\sqrt{R^{\rm eff}}"),
+    Derivation("normal_force_expr", r"F^n = F^n_{\rm el} + F^n_{\rm dis}", normal_force_expr,
+               kappa * xi ** _r(3, 2) + _r(3, 2) * A * kappa * sp.sqrt(xi) * xi_dot, "(2), (3)",
+               _PSS, r"\kappa \xi^{3/2} + \frac32 A\kappa\sqrt{\xi}~\frac{d\xi}{dt}"),
+    Derivation("elastic_coefficient", r"\text{coefficient of } \hat\xi^{3/2}",
+               elastic_coefficient, _r(5, 4), "(6)", _PSS, r"\frac54"),
+    Derivation("b_expr", "b", b_expr,
+               _r(3, 2) * _r(5, 4) ** _r(3, 5) * A * (kappa / m_eff) ** _r(2, 5) * g ** _r(1, 5),
+               "(6)", _PSS, r"\frac32\left(\frac54\right)^{3/5} A\left(\frac{\kappa}"
+               r"{m^{\rm eff}}\right)^{2/5} g^{1/5}"),
+    Derivation("xi0", r"\xi_0", xi0, (_r(5, 4) * m_eff / kappa) ** _r(2, 5) * g ** _r(4, 5), "(7)",
+               _PSS, r"\left(\frac54\frac{m^{\rm eff}}{\kappa}\right)^{2/5} g^{4/5}"),
+    Derivation("tau0", r"\tau_0", tau0, (_r(5, 4) * m_eff / kappa) ** _r(2, 5) * g ** _r(-1, 5),
+               "(7)", _PSS, r"\xi_0/g"),
+    Derivation("A (kappa/m_eff)^(2/5) g^(1/5), same material", r"A\left(\frac{\kappa}"
+               r"{m^{\rm eff}}\right)^{2/5} g^{1/5}",
+               (A * _k_over_m ** _r(2, 5) * g ** _r(1, 5)).subs(_E, _Ep_sym),
+               (2 * sp.pi) ** _r(-2, 5) * A * F_printed * g ** _r(1, 5) * _Ep_sym ** _r(2, 5),
+               "(8)", _PSS + r"; here E = Y/(rho (1 - nu^2))",
+               r"\left(2\pi\right)^{-2/5} A F(R_i,R_j)\, g^{1/5} \left(\frac{Y}"
+               r"{\rho\left(1-\nu^2\right)}\right)^{2/5}"),
+    Derivation("radius_function", "F(R_i, R_j)", radius_function, F_printed, "(9)", _PSS,
+               r"\frac{\left[R_iR_j/\left(R_i+R_j\right)\right]^{1/5}}{\left[R_i^3R_j^3/"
+               r"\left(R_i^3+R_j^3\right)\right]^{2/5}}"),
+    Derivation("F_homogeneity", r"F(\alpha R_i, \alpha R_j) / F(R_i, R_j)", F_homogeneity,
+               1 / alpha, "text after (9)", _PSS, r"\alpha^{-1}"),
+    Derivation("similarity_exponent(time=1)", r"t^\prime / t",
+               alpha ** similarity_exponent(0, 1, 0), sp.sqrt(alpha), "(10)", _PSS,
+               r"\sqrt{\alpha}"),
+    Derivation("kappa_over_m_factor", r"\frac{\kappa^\prime/(m^{\rm eff})^\prime}"
+               r"{\kappa/m^{\rm eff}}", kappa_over_m_factor, alpha ** _r(-3, 2), "(14)", _PSS,
+               r"\alpha^{-3/2}"),
+    Derivation("A_factor", r"A^\prime / A", A_factor, sp.sqrt(alpha), "(14), (15)", _PSS,
+               r"\sqrt{\alpha}"),
+    Derivation("elastic_constant_factor", r"\left(\frac{Y}{\rho(1-\nu^2)}\right)^\prime"
+               r"\Big/ \frac{Y}{\rho(1-\nu^2)}", elastic_constant_factor, alpha, "(15)", _PSS,
+               r"\alpha"),
+    Derivation("mu_factor", r"\mu^\prime / \mu", mu_factor, sp.Integer(1), "(18)", _PSS, "1"),
+    Derivation("gamma_t_factor", r"\gamma_t^\prime / \gamma_t", gamma_t_factor,
+               alpha ** _r(5, 2), None, "collide: the viscous branch F_t = gamma_t v_t of the "
+               "regularised friction scaled as eq. (16) requires (the paper gives no gamma_t)"),
+    Derivation("naive_b_exponent", r"\log_\alpha (b^\prime / b)\ \text{(naive)}",
+               naive_b_exponent, _r(-9, 10), None, "collide: from eqs. (8)-(9), F ~ 1/alpha "
+               "and g ~ sqrt(alpha); the paper states only the direction (alpha < 1 more damped)"),
+    Derivation("elastic_duration", r"\tau_c(b=0)/\tau_0", elastic_duration,
+               _r(4, 5) * sp.beta(_r(2, 5), _r(1, 2)), None,
+               "the elastic Hertz collision time (e.g. Schwager & Pöschel 2008)",
+               r"\frac45 B\left(\frac25, \frac12\right)"),
+    Derivation("restitution_c1", r"c_1 = -\left.\frac{de}{db}\right|_{b=0}", restitution_c1,
+               _r(4, 5) * sp.beta(_r(3, 5), _r(3, 2)), None,
+               "collide; Ramírez et al. (1999) print C_1 = 1.15344 = c_1 (5/4)^(3/5)",
+               r"\frac45 B\left(\frac35, \frac32\right)"),
+)
 
 
 if __name__ == "__main__":  # pragma: no cover - regenerates the numeric module
