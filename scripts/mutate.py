@@ -1,0 +1,405 @@
+"""Mutation testing of collide: plant one small plausible bug at a time, run the tests.
+
+Usage (from the repository root; results in benchmarks/mutation.json, resumable)::
+
+    python scripts/mutate.py list                     # the selected mutants
+    python scripts/mutate.py run --jobs 2             # run them (nice -n 10, one tree each)
+    python scripts/mutate.py run --only survived --tests-extra 'tests/test_mutation_*.py'
+    python scripts/mutate.py report                   # kill rate and survivors
+
+Mutants are generated from the AST of each module (only the source segment of the
+mutated node is replaced, so the rest of the file is byte-identical) with these
+operators: ``binop`` (+ <-> -, * <-> /), ``drop`` (a + b -> a or b: a dropped term or
+factor), ``const`` (int + 1, float * 0.8: 0.5 -> 0.4), ``exp`` (a**p -> a**(p - 1/2)),
+``cmp`` (< <-> <=, > <-> >=, == <-> !=), ``args`` (first two arguments of a call
+swapped), ``str`` ("force" <-> "geometric"), ``neg`` (-x -> x), ``bool`` (and <-> or,
+True <-> False), ``stmt`` (an assignment deleted: a dropped half-kick) and hand-written
+mutants (``HAND``: a mass in place of m_eff, ...). Raise statements, f-strings and
+docstrings are not mutated. From all candidates a fixed number per module is drawn
+(seeded, round-robin over operators), so the list is reproducible.
+
+Each mutant runs in its own copy of ``collide/`` under a fixed per-worker path with a
+fresh ``NUMBA_CACHE_DIR``: empty for mutants of numba-compiled modules (kernel,
+neighbours, space, and the laws in _generated.py, which numba's cache does not track);
+for the others a copy of a cache warmed on the unmutated tree at the same path (numba
+checks each compiled file's path, size and mtime, which the copy keeps, and those files
+are unmutated). Outcome: killed (a test failed), survived, timeout, or incompetent (the
+package does not import).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import glob
+import hashlib
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "mutation.json"
+WORK = Path(os.environ.get("MUTATE_WORK", "/tmp/collide-mut"))
+NUMBA_MODULES = {"collide/dem/kernel.py", "collide/dem/neighbours.py", "collide/dem/space.py",
+                 "collide/_generated.py", "collide/contact.py"}
+
+# module -> (mutants drawn, test files: cheap first, pytest stops at the first failure)
+T = "tests/"
+MODULES = {
+    "collide/_generated.py": (16, [T + "test_materials.py", T + "test_symbolic.py",
+                                   T + "test_collision.py", T + "test_dem_collision.py"]),
+    "collide/ode.py": (10, [T + "test_collision.py"]),
+    "collide/fast.py": (9, [T + "test_collision.py", T + "test_restitution_properties.py"]),
+    "collide/collision.py": (10, [T + "test_collision.py", T + "test_restitution_properties.py",
+                                  T + "test_scaling_properties.py"]),
+    "collide/scaling.py": (8, [T + "test_scaling.py", T + "test_scaling_properties.py"]),
+    "collide/materials.py": (8, [T + "test_materials.py", T + "test_collision.py"]),
+    "collide/dem/kernel.py": (18, [T + "test_dem_collision.py", T + "test_dem_neighbours.py",
+                                   T + "test_dem_conservation.py"]),
+    "collide/dem/neighbours.py": (9, [T + "test_dem_neighbours.py"]),
+    "collide/dem/simulate.py": (10, [T + "test_dem_collision.py", T + "test_dem_conservation.py",
+                                     T + "test_dem_run.py"]),
+    "collide/export/deck.py": (5, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
+    "collide/export/classes.py": (6, [T + "test_export_classes.py", T + "test_export_lammps.py"]),
+    "collide/export/scene_deck.py": (6, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
+}
+# tests that compare _generated.py with its symbolic source: a mutant of the laws models a
+# wrong law (derivation and generated code agreeing), so only behaviour may catch it
+DESELECT = {"collide/_generated.py": [
+    T + "test_symbolic.py::test_generated_module_is_current",
+    T + "test_symbolic.py::test_generated_matches_symbolic_float64_and_jit"]}
+# hand-written plausible bugs: (module, exact old text, new text, what)
+HAND = [
+    ("collide/dem/simulate.py", "m_eff = contact.effective_mass(m, m)", "m_eff = m",
+     "mass in place of m_eff in the time step"),
+    ("collide/dem/kernel.py", "kappa = _hertz_kappa(Y, nu, Y, nu, _effective_radius(ri, rj))",
+     "kappa = _hertz_kappa(Y, nu, Y, nu, min(ri, rj))", "R_min in place of R_eff"),
+    ("collide/materials.py", "m_eff = gen.effective_mass(m1, gen.sphere_mass(material_2.rho, r2))",
+     "m_eff = gen.effective_mass(m1, gen.sphere_mass(material_1.rho, r2))",
+     "material 1's density for sphere 2"),
+    ("collide/materials.py",
+     "kappa = gen.hertz_kappa(material_1.Y, material_1.nu, material_2.Y, material_2.nu, r_eff)",
+     "kappa = gen.hertz_kappa(material_1.Y, material_1.nu, material_1.Y, material_2.nu, r_eff)",
+     "Y of material 1 for both"),
+    ("collide/dem/kernel.py", "lim2 = (0.5 * skin) ** 2", "lim2 = skin ** 2",
+     "rebuild after a whole skin, not skin/2 (stale list)"),
+    ("collide/export/scene_deck.py", "return tau_c / 50.0", "return tau_c / 5.0",
+     "fallback step bound 10x too large"),
+    ("collide/fast.py", "inside = flat <= piece[\"B\"]\n    out = np.empty_like(flat)",
+     "inside = flat <= 10 * piece[\"B\"]\n    out = np.empty_like(flat)",
+     "duration piece used beyond its range"),
+]
+
+SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}
+CMP_OPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt,
+           ast.Eq: ast.NotEq, ast.NotEq: ast.Eq}
+STRINGS = {"force": "geometric", "geometric": "force"}
+# symmetric functions: swapping their arguments is an equivalent mutant
+SYMMETRIC = {"isinstance", "getattr", "min", "max", "minimum", "maximum", "hypot", "effective_mass", "effective_radius",
+             "_effective_radius"}
+# compiler, cache and dataclass flags; the material table (data, not code)
+NO_MUTATE_KEYWORDS = {"cache", "inline", "frozen", "eq", "kind", "maxsize", "fastmath", "copy",
+                      "material", "exist_ok", "parents", "t1", "dense", "throw", "flip"}
+NO_MUTATE_NAMES = {"__all__", "MATERIALS", "_ALIASES", "_PSS", "_KL", "_CRC", "_POLY"}
+
+
+def _skip_nodes(tree):
+    """Nodes never mutated: raise statements, f-strings, docstrings, __all__, imports."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Raise, ast.JoinedStr, ast.Import, ast.ImportFrom, ast.Assert)):
+            skip.update(id(n) for n in ast.walk(node))
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef, ast.Module)) and node.body and \
+                isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant):
+            skip.update(id(n) for n in ast.walk(node.body[0]))
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "__all__"
+                                                for t in node.targets):
+            skip.update(id(n) for n in ast.walk(node))
+        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") in ("choice",):
+            skip.update(id(n) for n in ast.walk(node))
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):  # njit/dataclass/cache flags
+            for d in node.decorator_list:
+                skip.update(id(n) for n in ast.walk(d))
+        if isinstance(node, ast.arguments):  # API defaults
+            for d in node.defaults + [d for d in node.kw_defaults if d is not None]:
+                skip.update(id(n) for n in ast.walk(d))
+        if isinstance(node, ast.keyword) and node.arg in NO_MUTATE_KEYWORDS:
+            skip.update(id(n) for n in ast.walk(node))
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") in NO_MUTATE_NAMES
+                                                for t in node.targets):
+            skip.update(id(n) for n in ast.walk(node))
+    return skip
+
+
+def _variants(node):
+    """(operator, replacement node) pairs for one node."""
+    out = []
+    if isinstance(node, ast.BinOp):
+        if type(node.op) in SWAP_OPS:
+            out.append(("binop", ast.BinOp(node.left, SWAP_OPS[type(node.op)](), node.right)))
+        if isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)):
+            out += [("drop", node.left), ("drop", node.right)]
+        if isinstance(node.op, ast.Pow):
+            out.append(("exp", ast.BinOp(node.left, ast.Pow(), ast.BinOp(
+                node.right, ast.Sub(), ast.Constant(0.5)))))
+    elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        v = node.value
+        out.append(("const", ast.Constant(v + 1 if isinstance(v, int) else v * 0.8)))
+    elif isinstance(node, ast.Constant) and isinstance(node.value, bool):
+        out.append(("bool", ast.Constant(not node.value)))
+    elif isinstance(node, ast.Constant) and node.value in STRINGS:
+        out.append(("str", ast.Constant(STRINGS[node.value])))
+    elif isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in CMP_OPS:
+        out.append(("cmp", ast.Compare(node.left, [CMP_OPS[type(node.ops[0])]()],
+                                       node.comparators)))
+    elif isinstance(node, ast.BoolOp):
+        out.append(("bool", ast.BoolOp(ast.Or() if isinstance(node.op, ast.And) else ast.And(),
+                                       node.values)))
+    elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        out.append(("neg", node.operand))
+    elif isinstance(node, ast.Call) and len(node.args) >= 2 and not node.keywords and \
+            ast.dump(node.args[0]) != ast.dump(node.args[1]) and \
+            getattr(node.func, "id", getattr(node.func, "attr", "")) not in SYMMETRIC and \
+            not any(isinstance(a, ast.Constant) and isinstance(a.value, str)
+                    for a in node.args[:2]) and \
+            not isinstance(node.args[0], ast.Starred) and not isinstance(node.args[1], ast.Starred):
+        out.append(("args", ast.Call(node.func, [node.args[1], node.args[0]] + node.args[2:], [])))
+    elif isinstance(node, (ast.Assign, ast.AugAssign)) and not isinstance(
+            getattr(node, "value", None), ast.Constant):
+        out.append(("stmt", ast.Pass()))
+    return out
+
+
+def _offsets(src):
+    starts, pos = [0], 0
+    for line in src.splitlines(keepends=True):
+        pos += len(line)
+        starts.append(pos)
+    return starts
+
+
+def candidates(module):
+    """All AST mutants of ``module``: dicts with the new source and a description."""
+    src = (ROOT / module).read_text()
+    tree = ast.parse(src)
+    skip, lines, off = _skip_nodes(tree), src.splitlines(), _offsets(src)
+    out = []
+    for node in ast.walk(tree):
+        if id(node) in skip or not hasattr(node, "end_lineno"):
+            continue
+        a = off[node.lineno - 1] + node.col_offset
+        b = off[node.end_lineno - 1] + node.end_col_offset
+        old = src[a:b]
+        for op, new in _variants(node):
+            text = ast.unparse(ast.fix_missing_locations(new))
+            if isinstance(new, ast.expr):
+                text = f"({text})"
+            if text.strip("()") == old.strip("()"):
+                continue
+            try:
+                ast.parse(src[:a] + text + src[b:])
+            except SyntaxError:
+                continue
+            out.append({"module": module, "op": op, "line": node.lineno, "old": old,
+                        "new": text, "source": src[:a] + text + src[b:],
+                        "where": lines[node.lineno - 1].strip()})
+    return out
+
+
+def select():
+    """The reproducible mutant list: per module a seeded round-robin draw over operators,
+    then the hand-written mutants."""
+    chosen = []
+    for module, (count, _) in MODULES.items():
+        rng = random.Random(f"collide-mut-{module}")
+        by_op = {}
+        for c in candidates(module):
+            by_op.setdefault(c["op"], []).append(c)
+        for pool in by_op.values():
+            rng.shuffle(pool)
+        ops = sorted(by_op)
+        picked = []
+        while len(picked) < count and any(by_op.values()):
+            for op in ops:
+                if by_op[op] and len(picked) < count:
+                    picked.append(by_op[op].pop())
+        chosen += sorted(picked, key=lambda c: (c["line"], c["op"]))
+    for module, old, new, what in HAND:
+        src = (ROOT / module).read_text()
+        if old == new or src.count(old) != 1:
+            continue
+        chosen.append({"module": module, "op": "hand", "line": src[:src.index(old)].count("\n") + 1,
+                       "old": old, "new": new, "source": src.replace(old, new), "where": what})
+    for c in chosen:  # stable ids: a change elsewhere does not rename a mutant
+        key = f"{c['module']}:{c['line']}:{c['op']}:{c['old']}:{c['new']}"
+        c["id"] = "m" + hashlib.sha1(key.encode()).hexdigest()[:6]
+    return chosen
+
+
+def _tree(slot):
+    """A fresh unmutated copy of collide/ and tests/ at the slot's fixed path (mtimes kept);
+    the tests run there, so that ``collide`` is the copy, not the installed worktree."""
+    base = WORK / f"w{slot}"
+    if base.exists():
+        shutil.rmtree(base)
+    for sub in ("collide", "tests"):
+        shutil.copytree(ROOT / sub, base / sub, copy_function=shutil.copy2,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    shutil.copy2(ROOT / "pyproject.toml", base / "pyproject.toml")
+    return base
+
+
+def _env(base, cache):
+    # JAX's persistent cache is keyed by the compiled program, so it never serves a stale one
+    env = dict(os.environ, PYTHONPATH=str(base), NUMBA_CACHE_DIR=str(cache),
+               PYTHONDONTWRITEBYTECODE="1", JAX_PLATFORMS="cpu",
+               JAX_COMPILATION_CACHE_DIR=str(WORK / "jax-cache"),
+               JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+               JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0")
+    return env
+
+
+def _pytest(base, cache, tests, timeout, deselect=()):
+    cmd = ["nice", "-n", "10", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+           "--no-header", "-o", "addopts=", *tests] + [f"--deselect={d}" for d in deselect]
+    t0 = time.time()
+    try:
+        p = subprocess.run(cmd, cwd=base, env=_env(base, cache), capture_output=True, text=True,
+                           timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.time() - t0, ""
+    tail = (p.stdout + p.stderr)[-1500:]
+    if p.returncode == 0:
+        return "survived", time.time() - t0, tail
+    if p.returncode == 1:
+        return "killed", time.time() - t0, tail
+    return "incompetent", time.time() - t0, tail
+
+
+def _warm(slot, tests_extra):
+    """Warm a numba cache on the unmutated tree at the slot's path."""
+    base = _tree(slot)
+    cache = WORK / f"cache-w{slot}"
+    where = subprocess.run([sys.executable, "-c", "import collide; print(collide.__file__)"],
+                           cwd=base, env=_env(base, cache), capture_output=True, text=True)
+    if not where.stdout.startswith(str(base)):
+        raise SystemExit(f"the tests would not import the mutated copy: {where.stdout}{where.stderr}")
+    if cache.exists():
+        shutil.rmtree(cache)
+    status, secs, tail = _pytest(base, cache, [T + "test_dem_collision.py", T + "test_dem_run.py"],
+                                 1800)
+    if status != "survived":
+        raise SystemExit(f"unmutated tree fails its tests ({status}):\n{tail}")
+    return cache
+
+
+def run_one(m, slot, warm, tests_extra, timeout):
+    base = _tree(slot)
+    (base / m["module"]).write_text(m["source"])
+    cache = Path(tempfile.mkdtemp(prefix=f"nc-{m['id']}-", dir=WORK))
+    if m["module"] not in NUMBA_MODULES:
+        shutil.rmtree(cache)
+        shutil.copytree(warm[slot], cache)
+    tests = MODULES[m["module"]][1] + sorted(tests_extra)
+    status, secs, tail = _pytest(base, cache, tests, timeout, DESELECT.get(m["module"], ()))
+    shutil.rmtree(cache, ignore_errors=True)
+    return {"status": status, "seconds": round(secs, 1), "tail": tail[-600:],
+            "tests": "+".join(sorted(tests_extra)) or "base"}
+
+
+def _load():
+    return json.loads(OUT.read_text()) if OUT.exists() else {}
+
+
+def _save(results):
+    tmp = OUT.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(results, indent=1, sort_keys=True))
+    os.replace(tmp, OUT)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("cmd", choices=["list", "run", "report"])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--timeout", type=float, default=300.0, help="per mutant [s]")
+    ap.add_argument("--only", default="all", help="all | survived | pending | ids m001,m002")
+    ap.add_argument("--module", default=None, help="only mutants of this module")
+    ap.add_argument("--tests-extra", default="", help="glob of extra test files to add")
+    args = ap.parse_args(argv)
+    mutants = select()
+    if args.module:
+        mutants = [m for m in mutants if m["module"] == args.module]
+    results = _load()
+    if args.cmd == "list":
+        for m in mutants:
+            print(f"{m['id']} {m['module']}:{m['line']} [{m['op']}] {m['old']!r} -> {m['new']!r}")
+        print(f"{len(mutants)} mutants")
+        return
+    if args.cmd == "report":
+        return report(mutants, results)
+    extra = sorted(glob.glob(str(ROOT / args.tests_extra))) if args.tests_extra else []
+    extra = [str(Path(e).relative_to(ROOT)) for e in extra]
+    if args.only == "survived":
+        todo = [m for m in mutants if results.get(m["id"], {}).get("status") == "survived"]
+    elif args.only == "pending":
+        todo = [m for m in mutants if m["id"] not in results]
+    elif args.only == "all":
+        todo = mutants
+    else:
+        ids = set(args.only.split(","))
+        todo = [m for m in mutants if m["id"] in ids]
+    WORK.mkdir(parents=True, exist_ok=True)
+    print(f"warming numba caches for {args.jobs} slots ...", flush=True)
+    with ThreadPoolExecutor(args.jobs) as pool:
+        warm = dict(zip(range(args.jobs), pool.map(lambda s: _warm(s, extra), range(args.jobs))))
+    free = list(range(args.jobs))
+
+    def task(m):
+        slot = free.pop()
+        try:
+            return m, run_one(m, slot, warm, extra, args.timeout)
+        finally:
+            free.append(slot)
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        for k, (m, res) in enumerate(pool.map(task, todo), 1):
+            prev = results.get(m["id"], {})
+            res.update(module=m["module"], line=m["line"], op=m["op"], old=m["old"], new=m["new"])
+            if prev.get("status") and prev.get("tests") != res["tests"]:
+                res["before"] = prev.get("before", prev["status"])
+            results[m["id"]] = res
+            _save(results)
+            print(f"[{k}/{len(todo)}] {m['id']} {m['module']}:{m['line']} [{m['op']}] "
+                  f"{res['status']} ({res['seconds']} s)", flush=True)
+    report(mutants, results)
+
+
+def report(mutants, results):
+    rows, counts = [], {}
+    for m in mutants:
+        r = results.get(m["id"])
+        if r is None:
+            continue
+        st = r["status"]
+        counts[st] = counts.get(st, 0) + 1
+        if st in ("survived", "timeout", "incompetent", "equivalent"):
+            rows.append(f"  {m['id']} {st:11s} {m['module']}:{m['line']} [{m['op']}] "
+                        f"{m['old']!r} -> {m['new']!r}")
+    meaningful = sum(v for k, v in counts.items() if k in ("killed", "survived", "timeout"))
+    kill = counts.get("killed", 0) + counts.get("timeout", 0)
+    print(json.dumps(counts, sort_keys=True))
+    if meaningful:
+        print(f"kill rate {kill}/{meaningful} = {100 * kill / meaningful:.1f} % "
+              "(timeouts count as killed; equivalent and incompetent excluded)")
+    print("\n".join(rows))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,200 @@
+"""DEM behaviour that the mutation run found untested (docs/mutation.md).
+
+Neighbour lists near cell edges and across the periodic seam (a pair inside the skin is
+in the first list), a stale list in a long run (against one rebuilt every step), the
+number of rebuilds for a known motion, absolute values of observables (a known lattice
+-> known solid fraction, a known velocity field -> known temperature, hand-worked
+energies). Only public APIs: collide.dem.Scene / initial_state / advance / observables.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from collide import dem, material
+from collide.collision import restitution
+from collide.dem import Scene, advance, initial_state, suggest_timestep
+
+CHUTE = material("chute")
+
+
+def gas(pos, vel, radii, length, **kw):
+    """Free spheres, no base, no gravity, no friction: only normal contacts."""
+    kw = dict(dict(mu=0.0, gravity=0.0, friction=False, rotation=False, damping=True), **kw)
+    return Scene(positions=pos, radii=radii, base_positions=np.zeros((0, 2)), base_radii=[],
+                 length=length, material=CHUTE, velocities=vel, **kw)
+
+
+def run_pair(scene, nsteps, dt):
+    state = advance(scene, initial_state(scene), nsteps, dt)
+    return np.array(state.velocities)
+
+
+# --- the first list holds every pair inside the skin, wherever the cell edges fall ---------
+RB, RS, SKIN, V = 0.02, 0.01, 0.004, 1.0
+DIRECTIONS = {"x": (1.0, 0.0), "y": (0.0, 1.0), "diagonal": (math.sqrt(0.5), math.sqrt(0.5))}
+
+
+@pytest.mark.parametrize("direction", sorted(DIRECTIONS))
+def test_pair_inside_the_skin_is_listed_at_every_cell_offset(direction):
+    """Two big spheres 0.9 skin apart approach head-on; each moves 0.45 skin < skin/2 before
+    they touch, so the contact must come from the first list. The pair's midpoint is swept
+    across a cell (cells are 2 R_max + skin wide) and across the periodic seam; small
+    spheres far away set the grid's origin in y. Reference: the same run with skin = 0
+    (rebuilt every step), and the two-body restitution e(b) of the library."""
+    n = np.array(DIRECTIONS[direction])
+    L = 0.44  # 10 cells of 2 RB + SKIN
+    cell = 2 * RB + SKIN
+    d = 2 * RB + 0.9 * SKIN
+    filler = [[0.05, 0.01], [0.3, 0.012]]
+    for k, off in enumerate(np.linspace(0.0, cell, 7)[:-1].tolist() + [L - 0.001]):
+        mid = np.array([0.2 + off if off < L - 0.01 else off, 0.2 + 0.37 * off])
+        pos = [mid - 0.5 * d * n, mid + 0.5 * d * n] + filler
+        vel = [V * n, -V * n, [0.0, 0.0], [0.0, 0.0]]
+        s = gas(pos, vel, [RB, RB, RS, RS], L, skin=SKIN, impact_speed=2 * V)
+        dt = suggest_timestep(s)
+        steps = int((0.45 * SKIN / V + 3 * dem.collision_time(s)) / dt)
+        got = run_pair(s, steps, dt)
+        ref = run_pair(s.replace(skin=0.0), steps, dt)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * V, err_msg=f"offset {k}")
+        v_rel = float((got[1] - got[0]) @ n)  # separating after the collision
+        kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(RB / 2)  # E* = Y/(2(1-nu^2))
+        m = 4 / 3 * math.pi * CHUTE.rho * RB**3
+        b = 1.5 * 1.25**0.6 * CHUTE.A * (kappa / (m / 2)) ** 0.4 * (2 * V) ** 0.2
+        assert v_rel == pytest.approx(restitution(b) * 2 * V, rel=2e-3), f"offset {k}"
+
+
+# --- a long run with the default skin against one rebuilt every step -----------------------
+def ring(n=10, R=0.01, seed=3, damping=False):
+    """Spheres on a line in a periodic ring (y equal: the motion stays one-dimensional, so
+    rounding does not grow chaotically), random velocities of zero mean."""
+    rng = np.random.default_rng(seed)
+    L = n * 3.2 * R
+    x = (np.arange(n) + 0.5) * L / n + rng.uniform(-0.5, 0.5, n) * R
+    v = rng.normal(0.0, 1.0, n)
+    v -= v.mean()
+    pos = np.column_stack([x, np.full(n, 0.1)])
+    vel = np.column_stack([v, np.zeros(n)])
+    return gas(pos, vel, np.full(n, R), L, impact_speed=2 * float(np.abs(v).max()),
+               damping=damping)
+
+
+@pytest.mark.parametrize("damping", [False, True])
+def test_long_run_default_skin_equals_rebuild_every_step(damping):
+    s = ring(damping=damping)
+    dt = suggest_timestep(s)
+    stats, stats0 = {}, {}
+    nsteps = 6000  # ~ 120 collision times: every sphere meets its neighbours many times
+    a = advance(s, initial_state(s), nsteps, dt, stats=stats)
+    b = advance(s.replace(skin=0.0), initial_state(s), nsteps, dt, stats=stats0)
+    assert stats0["n_builds"] >= nsteps  # the reference really rebuilt every step
+    assert 10 < stats["n_builds"] < nsteps / 5  # and the default list was reused
+    np.testing.assert_allclose(a.velocities, b.velocities, rtol=0, atol=1e-8)
+    dx = dem.space.periodic_dx_array(a.positions[:, 0] - b.positions[:, 0], s.length)
+    np.testing.assert_allclose(dx, 0.0, atol=1e-10)
+    if not damping:  # elastic: the kinetic energy comes back after every collision
+        e0 = sum(dem.kinetic_energy(s, initial_state(s)))
+        e1 = sum(dem.kinetic_energy(s, a)) + dem.simulate.elastic_energy(s, a)
+        assert e1 == pytest.approx(e0, rel=1e-4)
+
+
+def test_rebuilds_of_a_sphere_in_uniform_motion():
+    """One sphere at speed v: the list must be rebuilt before it has moved skin/2 since the
+    last build, and need not be earlier: at the first step whose move exceeds skin/2, every
+    k = floor(skin / (2 v dt)) + 1 steps after the first build (a companion far away at
+    rest keeps the box legal). At most one extra build is allowed."""
+    v, skin = 0.7, 0.002
+    s = gas([[0.1, 0.1], [0.1, 0.4]], [[v, 0.0], [0.0, 0.0]], [0.01, 0.01], 1.0, skin=skin,
+            impact_speed=1.0)
+    dt = 1e-4
+    for nsteps in (50, 333):
+        stats = {}
+        st = advance(s, initial_state(s), nsteps, dt, stats=stats)
+        moved = v * nsteps * dt
+        k = math.floor(0.5 * skin / (v * dt)) + 1
+        lazy = 1 + (nsteps - 1) // k
+        assert lazy <= stats["n_builds"] <= lazy + 1
+        assert st.positions[0, 0] == pytest.approx(0.1 + moved, rel=1e-12)
+        assert stats["max_displacement"] <= 0.5 * skin + v * dt
+
+
+# --- absolute values of observables ---------------------------------------------------------
+def test_solid_fraction_of_square_and_hexagonal_lattices():
+    """Rows of touching discs: square stacking -> pi/4, hexagonal -> pi/(2 sqrt 3) in the
+    interior, counted over bins one row spacing high."""
+    R, L, rows = 0.01, 0.2, 6
+    per_row = int(round(L / (2 * R)))
+    for spacing, shift, phi_want in ((2 * R, 0.0, math.pi / 4),
+                                     (math.sqrt(3) * R, R, math.pi / (2 * math.sqrt(3)))):
+        pos = [[(k + 0.5) * 2 * R + (shift if r % 2 else 0.0), (r + 0.5) * spacing]
+               for r in range(rows) for k in range(per_row)]
+        z, phi = dem.density_profile(np.array(pos), np.full(len(pos), R), L, 0.0,
+                                     bin_width=spacing, height=rows * spacing)
+        np.testing.assert_allclose(z, (np.arange(rows) + 0.5) * spacing, rtol=1e-12)
+        # square: each disc fills exactly its own bin; hexagonal: a disc reaches the
+        # neighbouring bins only, so every bin with rows on both sides holds one row's area
+        inner = phi if shift == 0.0 else phi[1:-1]
+        np.testing.assert_allclose(inner, phi_want, rtol=1e-12)
+    # a single disc: the profile integrates to its area, centred on the disc
+    z, phi = dem.density_profile([[0.05, 0.3]], [0.02], 0.5, 0.1, bin_width=0.001, height=0.4)
+    assert float(np.sum(phi) * 0.5 * 0.001) == pytest.approx(math.pi * 0.02**2, rel=1e-12)
+    assert float(np.sum(z * phi) / np.sum(phi)) == pytest.approx(0.2, rel=1e-9)
+
+
+def test_granular_temperature_of_a_known_field():
+    """Shear u(y) = (gamma y, 0) plus fluctuations of known size about each strip's
+    mass-weighted mean: T = sum m |v - u|^2 / (2 sum m)."""
+    rng = np.random.default_rng(0)
+    w, c, gamma = 0.01, 0.3, 5.0
+    pos, vel, m = [], [], []
+    want_num, want_den = 0.0, 0.0
+    for strip in range(8):
+        y = (strip + 0.5) * w
+        u = np.array([gamma * y, 0.0])
+        m1, m2 = rng.uniform(1.0, 3.0, 2)
+        d = rng.normal(size=2)
+        d *= c / np.linalg.norm(d)
+        # m1 d1 + m2 d2 = 0: the strip's mean velocity is u exactly
+        pos += [[0.1 * strip, y - 0.2 * w], [0.1 * strip + 0.05, y + 0.2 * w]]
+        vel += [u + d, u - d * m1 / m2]
+        m += [m1, m2]
+        want_num += m1 * c**2 + m2 * (c * m1 / m2) ** 2
+        want_den += m1 + m2
+    T = dem.granular_temperature(np.array(pos), np.array(vel), np.array(m), 0.0, bin_width=w)
+    assert T == pytest.approx(want_num / (2 * want_den), rel=1e-12)
+    # a uniform flow has no temperature; a uniform shift of all velocities changes nothing
+    assert dem.granular_temperature(np.array(pos), np.tile([2.0, -1.0], (16, 1)), np.array(m),
+                                    0.0, bin_width=w) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_energies_hand_worked():
+    """E_kin = sum m v^2/2 + (2/5) m R^2 w^2/2, m = (4/3) pi rho R^3; Hertz energy
+    (2/5) kappa xi^(5/2) of one overlap; gravity potential -m g.r."""
+    R1, R2, xi = 0.01, 0.02, 1e-4
+    pos = [[0.3, 0.2], [0.3 + R1 + R2 - xi, 0.2]]
+    vel = [[0.5, -0.2], [0.0, 1.5]]
+    spins = [3.0, -7.0]
+    s = Scene(positions=pos, radii=[R1, R2], base_positions=np.zeros((0, 2)), base_radii=[],
+              length=1.0, material=CHUTE, velocities=vel, spins=spins, slope_deg=20.0)
+    st = initial_state(s)
+    m = [4 / 3 * math.pi * CHUTE.rho * r**3 for r in (R1, R2)]
+    trans = 0.5 * sum(mk * (v[0] ** 2 + v[1] ** 2) for mk, v in zip(m, vel))
+    rot = 0.5 * sum(0.4 * mk * r**2 * w**2 for mk, r, w in zip(m, (R1, R2), spins))
+    got_t, got_r = dem.kinetic_energy(s, st)
+    assert got_t == pytest.approx(trans, rel=1e-14)
+    assert got_r == pytest.approx(rot, rel=1e-14)
+    kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(R1 * R2 / (R1 + R2))
+    assert dem.simulate.elastic_energy(s, st) == pytest.approx(0.4 * kappa * xi**2.5, rel=1e-9)
+    g = 9.81 * np.array([math.sin(math.radians(20)), -math.cos(math.radians(20))])
+    grav = -sum(mk * float(np.dot(p, g)) for mk, p in zip(m, pos))
+    assert dem.total_energy(s, st) == pytest.approx(trans + rot + 0.4 * kappa * xi**2.5 + grav,
+                                                    rel=1e-12)
+    # the initial accelerations: Hertz + damping force along n (gamma_t = 0: no tangential
+    # force) + gravity; dxi/dt = (v_1 - v_2).n = 0.5 m/s with n from 1 to 2 along +x
+    fn = kappa * xi**1.5
+    xd = vel[0][0] - vel[1][0]
+    fn_d = max(0.0, fn + 1.5 * CHUTE.A * kappa * math.sqrt(xi) * xd)
+    want_a0 = np.array([-fn_d / m[0], 0.0]) + g
+    np.testing.assert_allclose(st.accelerations[0], want_a0, rtol=1e-9)
+    np.testing.assert_allclose(st.accelerations[1], np.array([fn_d / m[1], 0.0]) + g, rtol=1e-9)

@@ -1,0 +1,145 @@
+"""Pair laws and two-body observables in SI units against hand-worked Hertz theory.
+
+Written for the blind spots that mutation testing found (docs/mutation.md): kappa of two
+different materials, its symmetry under swapping the spheres, the SI duration of an
+elastic collision, b of a mixed pair, durations and e above b ~ 100 against the mpmath
+reference. Every reference here is computed from the textbook formula in the test (or by
+mpmath quadrature), not from collide's own output.
+"""
+
+import math
+
+import mpmath
+import numpy as np
+import pytest
+
+import collide
+from collide import collision
+from collide.reference import reference
+
+STEEL, GLASS, CHUTE = (collide.material(n) for n in ("steel", "glass", "chute"))
+R_STEEL, R_GLASS = 0.01, 0.03
+
+
+def hertz_kappa(m1, r1, m2, r2):
+    """kappa = (4/3) E* sqrt(R_eff), 1/E* = (1-nu1^2)/Y1 + (1-nu2^2)/Y2 (Hertz; Johnson 1985)."""
+    e_star = 1.0 / ((1 - m1.nu**2) / m1.Y + (1 - m2.nu**2) / m2.Y)
+    return 4.0 / 3.0 * e_star * math.sqrt(r1 * r2 / (r1 + r2))
+
+
+def masses(m1, r1, m2, r2):
+    a, b = (4.0 / 3.0 * math.pi * m.rho * r**3 for m, r in ((m1, r1), (m2, r2)))
+    return a, b, a * b / (a + b)
+
+
+def test_kappa_of_two_materials_hand_worked_and_symmetric():
+    # by hand: 1/E* = 0.9159/2.06e11 + 0.9516/7.1e10 -> E* = 5.60258e10 Pa,
+    # R_eff = 7.5 mm, kappa = (4/3) E* sqrt(R_eff) = 6.46930e9 N/m^1.5
+    p = collide.pair(STEEL, R_STEEL, GLASS, R_GLASS, A=1e-6)
+    q = collide.pair(GLASS, R_GLASS, STEEL, R_STEEL, A=1e-6)
+    assert p.kappa == pytest.approx(6.46930e9, rel=2e-6)
+    assert p.kappa == pytest.approx(hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS), rel=1e-14)
+    _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
+    assert p.m_eff == pytest.approx(m_eff, rel=1e-14)
+    assert p.r_eff == pytest.approx(0.0075, rel=1e-14)
+    for f in ("kappa", "m_eff", "r_eff"):  # swapping the spheres changes nothing
+        assert getattr(q, f) == pytest.approx(getattr(p, f), rel=1e-14)
+
+
+def test_sphere_on_wall_of_another_material():
+    """A wall (R_2 = inf) of material 2: R_eff = R_1, m_eff = m_1, E* of both materials."""
+    p = collide.pair(STEEL, R_STEEL, GLASS, math.inf, A=0.0)
+    m1, _, _ = masses(STEEL, R_STEEL, GLASS, 1.0)
+    e_star = 1.0 / ((1 - STEEL.nu**2) / STEEL.Y + (1 - GLASS.nu**2) / GLASS.Y)
+    assert p.m_eff == pytest.approx(m1, rel=1e-14)
+    assert p.kappa == pytest.approx(4 / 3 * e_star * math.sqrt(R_STEEL), rel=1e-14)
+
+
+@pytest.mark.parametrize("g", [0.1, 2.0])
+def test_damping_parameter_of_a_mixed_pair(g):
+    """b = (3/2)(5/4)^(3/5) A (kappa/m_eff)^(2/5) g^(1/5) (eq. 6), either order."""
+    A = 3e-6
+    kappa = hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS)
+    _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
+    want = 1.5 * 1.25**0.6 * A * (kappa / m_eff) ** 0.4 * g**0.2
+    b12 = collision.damping_parameter(g, STEEL, R_STEEL, GLASS, R_GLASS, A=A)
+    b21 = collision.damping_parameter(g, GLASS, R_GLASS, STEEL, R_STEEL, A=A)
+    assert b12 == pytest.approx(want, rel=1e-13)
+    assert b21 == pytest.approx(want, rel=1e-13)
+
+
+@pytest.mark.parametrize("g", [0.05, 3.0])
+def test_elastic_duration_and_compression_in_seconds(g):
+    """A = 0: m x'' = -kappa x^(3/2); x_max = (5 m g^2 / (4 kappa))^(2/5) and
+    t_c = (2 x_max / g) * int_0^1 du / sqrt(1 - u^(5/2)) (energy conservation; quadrature
+    by mpmath), for a mixed pair in either order, against collision_for's SI duration."""
+    kappa = hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS)
+    _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
+    x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
+    integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
+    t_c = 2 * x_max / g * integral
+    for args in ((STEEL, R_STEEL, GLASS, R_GLASS), (GLASS, R_GLASS, STEEL, R_STEEL)):
+        out = collision.collision_for(g, *args, A=0.0, end="geometric")
+        assert out["b"] == 0.0
+        assert out["e"] == pytest.approx(1.0, abs=1e-13)
+        assert out["duration_s"] == pytest.approx(t_c, rel=1e-11)
+    # the maximal compression of the diffrax solve, in units of xi_0 (eq. 7), back in metres
+    xi0 = (1.25 * m_eff / kappa) ** 0.4 * g**0.8
+    res = collision.collision(0.0, end="geometric")
+    assert res.max_compression * xi0 == pytest.approx(x_max, rel=1e-10)
+
+
+def test_dissipative_duration_in_seconds_against_reference():
+    """tau_c [s] = tau_c(b) tau_0, tau_0 = ((5/4) m_eff / kappa)^(2/5) g^(-1/5) (eq. 7)."""
+    g, A = 1.5, CHUTE.A
+    kappa = hertz_kappa(CHUTE, 0.02, CHUTE, 0.05)
+    _, _, m_eff = masses(CHUTE, 0.02, CHUTE, 0.05)
+    b = 1.5 * 1.25**0.6 * A * (kappa / m_eff) ** 0.4 * g**0.2
+    ref = reference(b, geometric=False)
+    tau0 = (1.25 * m_eff / kappa) ** 0.4 * g**-0.2
+    out = collision.collision_for(g, CHUTE, 0.02, CHUTE, 0.05)
+    assert out["b"] == pytest.approx(b, rel=1e-13)
+    assert out["e"] == pytest.approx(float(ref.e_force), rel=1e-10)
+    assert out["duration_s"] == pytest.approx(float(ref.duration_force) * tau0, rel=1e-10)
+
+
+# --- above b ~ 100: the fast evaluator's pieces, its tails and the ODE ---------------------
+@pytest.mark.parametrize("end, bs", [("force", [150.0, 420.0, 999.0]),
+                                     ("geometric", [150.0, 300.0])])
+def test_large_b_durations_and_e_against_reference(end, bs):
+    """1e-10 relative, as the fast evaluator promises for e (its duration_geometric piece
+    ends at b = 100, so these go through the diffrax fallback). The geometric reference
+    costs ~1 s at b = 300 and a minute at b = 1e3 (the creeping return), hence b <= 300."""
+    ref = [reference(b, geometric=end == "geometric") for b in bs]
+    tau = collision.duration(np.array(bs), end=end, method="fast")
+    e = collision.restitution(np.array(bs), end=end, method="fast")
+    for k, r in enumerate(ref):
+        assert tau[k] == pytest.approx(float(r.duration(end)), rel=1e-10)
+        assert e[k] == pytest.approx(float(r.e(end)), rel=1e-10)
+
+
+def test_large_b_restitution_tail_against_reference():
+    """e beyond the fitted range (b > 1e3): the built-in asymptotic tail."""
+    for b in (3e3, 1e4, 1e6):
+        assert collision.restitution(b) == pytest.approx(float(reference(b, geometric=False)
+                                                               .e_force), rel=1e-10)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 9: tau_c beyond the fast evaluator's range "
+                   "(b > 1e3, force end) falls back to a diffrax solve that is 17x off at "
+                   "b = 1e4 on this branch; remove the mark when fixed")
+def test_force_end_duration_beyond_the_fitted_range():
+    bs = np.array([3e3, 1e4])
+    tau = collision.duration(bs, end="force", method="fast")
+    for k, b in enumerate(bs):
+        assert tau[k] == pytest.approx(float(reference(b, geometric=False).duration_force),
+                                       rel=1e-10)
+
+
+def test_swapping_spheres_keeps_restitution_for():
+    """e of an impact does not depend on which sphere is called 1 (A given for the pair)."""
+    g = np.array([0.3, 1.0, 4.0])
+    e12 = collision.restitution_for(g, STEEL, R_STEEL, GLASS, R_GLASS, A=2e-6)
+    e21 = collision.restitution_for(g, GLASS, R_GLASS, STEEL, R_STEEL, A=2e-6)
+    np.testing.assert_allclose(e12, e21, rtol=1e-14)
+    assert np.all(np.diff(e12) < 0)  # faster impacts are more damped (b ~ g^(1/5))
