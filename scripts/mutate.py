@@ -42,6 +42,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
+from itertools import zip_longest
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,24 +53,45 @@ NUMBA_MODULES = {"collide/dem/kernel.py", "collide/dem/neighbours.py", "collide/
 
 # module -> (mutants drawn, test files: cheap first, pytest stops at the first failure)
 T = "tests/"
+C = T + "test_collision.py::"
+DC = T + "test_dem_collision.py::"
 MODULES = {
-    "collide/_generated.py": (16, [T + "test_materials.py", T + "test_symbolic.py",
-                                   T + "test_collision.py", T + "test_dem_collision.py"]),
-    "collide/ode.py": (10, [T + "test_collision.py"]),
-    "collide/fast.py": (9, [T + "test_collision.py", T + "test_restitution_properties.py"]),
-    "collide/collision.py": (10, [T + "test_collision.py", T + "test_restitution_properties.py",
-                                  T + "test_scaling_properties.py"]),
-    "collide/scaling.py": (8, [T + "test_scaling.py", T + "test_scaling_properties.py"]),
-    "collide/materials.py": (8, [T + "test_materials.py", T + "test_collision.py"]),
-    "collide/dem/kernel.py": (18, [T + "test_dem_collision.py", T + "test_dem_neighbours.py",
-                                   T + "test_dem_conservation.py"]),
-    "collide/dem/neighbours.py": (9, [T + "test_dem_neighbours.py"]),
-    "collide/dem/simulate.py": (10, [T + "test_dem_collision.py", T + "test_dem_conservation.py",
-                                     T + "test_dem_run.py"]),
-    "collide/export/deck.py": (5, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
-    "collide/export/classes.py": (6, [T + "test_export_classes.py", T + "test_export_lammps.py"]),
-    "collide/export/scene_deck.py": (6, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
+    "collide/_generated.py": (10, [T + "test_materials.py", T + "test_symbolic.py",
+                                   T + "test_scaling_properties.py",
+                                   DC + "test_restitution_unequal_spheres",
+                                   DC + "test_elastic_force_is_minus_energy_gradient"]),
+    "collide/ode.py": (5, [C + "test_ode_matches_reference", C + "test_ode_durations_and_compression",
+                           C + "test_force_end_precedes_geometric_end"]),
+    "collide/fast.py": (5, [C + "test_fast_scalar_and_shape", C + "test_fast_at_points_not_used_in_the_fit",
+                            C + "test_fast_on_the_grid_and_beyond",
+                            T + "test_restitution_properties.py"]),
+    "collide/collision.py": (6, [C + "test_bad_b", C + "test_bad_choices_and_speed",
+                                 C + "test_pade_matches_force_end_to_its_published_accuracy",
+                                 C + "test_si_over_decades", C + "test_lammps_measurement",
+                                 C + "test_cli_b_json", T + "test_restitution_properties.py",
+                                 T + "test_scaling_properties.py"]),
+    "collide/scaling.py": (5, [T + "test_scaling.py", T + "test_scaling_properties.py"]),
+    "collide/materials.py": (5, [T + "test_materials.py", T + "test_scaling.py",
+                                 C + "test_si_over_decades"]),
+    "collide/dem/kernel.py": (10, [DC + "test_restitution_unequal_spheres",
+                                   DC + "test_restitution_at_default_step",
+                                   DC + "test_elastic_force_is_minus_energy_gradient",
+                                   T + "test_dem_conservation.py", T + "test_dem_neighbours.py"]),
+    "collide/dem/neighbours.py": (6, [T + "test_dem_neighbours.py"]),
+    "collide/dem/simulate.py": (6, [T + "test_dem_collision.py", T + "test_dem_run.py",
+                                    T + "test_dem_conservation.py"]),
+    "collide/export/deck.py": (3, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
+    "collide/export/classes.py": (3, [T + "test_export_classes.py", T + "test_export_lammps.py"]),
+    "collide/export/scene_deck.py": (4, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
 }
+# new test files join the subset of the modules they test (``--tests-extra``)
+EXTRA = {"test_mutation_laws.py": ("collide/_generated.py", "collide/ode.py", "collide/fast.py",
+                                   "collide/collision.py", "collide/materials.py"),
+         "test_mutation_dem.py": ("collide/_generated.py", "collide/dem/kernel.py",
+                                  "collide/dem/neighbours.py", "collide/dem/simulate.py"),
+         "test_mutation_export.py": ("collide/export/deck.py", "collide/export/classes.py",
+                                     "collide/export/scene_deck.py", "collide/dem/simulate.py")}
+
 # tests that compare _generated.py with its symbolic source: a mutant of the laws models a
 # wrong law (derivation and generated code agreeing), so only behaviour may catch it
 DESELECT = {"collide/_generated.py": [
@@ -132,8 +154,9 @@ def _skip_nodes(tree):
                 skip.update(id(n) for n in ast.walk(d))
         if isinstance(node, ast.keyword) and node.arg in NO_MUTATE_KEYWORDS:
             skip.update(id(n) for n in ast.walk(node))
-        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") in NO_MUTATE_NAMES
-                                                for t in node.targets):
+        targets = node.targets if isinstance(node, ast.Assign) else (
+            [node.target] if isinstance(node, ast.AnnAssign) else [])
+        if any(getattr(t, "id", "") in NO_MUTATE_NAMES for t in targets):
             skip.update(id(n) for n in ast.walk(node))
     return skip
 
@@ -231,6 +254,11 @@ def select():
                 if by_op[op] and len(picked) < count:
                     picked.append(by_op[op].pop())
         chosen += sorted(picked, key=lambda c: (c["line"], c["op"]))
+    # interleave the modules, so that a run cut short still covers every module
+    by_module = {}
+    for c in chosen:
+        by_module.setdefault(c["module"], []).append(c)
+    chosen = [c for group in zip_longest(*by_module.values()) for c in group if c is not None]
     for module, old, new, what in HAND:
         src = (ROOT / module).read_text()
         if old == new or src.count(old) != 1:
@@ -284,9 +312,15 @@ def _pytest(base, cache, tests, timeout, deselect=()):
 
 
 def _warm(slot, tests_extra):
-    """Warm a numba cache on the unmutated tree at the slot's path."""
+    """Warm a numba cache on the unmutated tree at the slot's path (kept between runs,
+    keyed by the sources it was built from)."""
     base = _tree(slot)
     cache = WORK / f"cache-w{slot}"
+    stamp = hashlib.sha1("".join(
+        f"{p}:{p.stat().st_mtime_ns}:{p.stat().st_size}\n"
+        for p in sorted((ROOT / "collide").rglob("*.py"))).encode()).hexdigest()
+    if (cache / "stamp").exists() and (cache / "stamp").read_text() == stamp:
+        return cache
     where = subprocess.run([sys.executable, "-c", "import collide; print(collide.__file__)"],
                            cwd=base, env=_env(base, cache), capture_output=True, text=True)
     if not where.stdout.startswith(str(base)):
@@ -297,6 +331,7 @@ def _warm(slot, tests_extra):
                                  1800)
     if status != "survived":
         raise SystemExit(f"unmutated tree fails its tests ({status}):\n{tail}")
+    (cache / "stamp").write_text(stamp)
     return cache
 
 
@@ -307,8 +342,15 @@ def run_one(m, slot, warm, tests_extra, timeout):
     if m["module"] not in NUMBA_MODULES:
         shutil.rmtree(cache)
         shutil.copytree(warm[slot], cache)
-    tests = MODULES[m["module"]][1] + sorted(tests_extra)
-    status, secs, tail = _pytest(base, cache, tests, timeout, DESELECT.get(m["module"], ()))
+    tests = MODULES[m["module"]][1] + sorted(
+        t for t in tests_extra if m["module"] in EXTRA.get(Path(t).name, tuple(MODULES)))
+    # two stages: the cheap first file alone (most mutants die there, and the heavy imports
+    # of the others are never paid), then the rest
+    status, secs, tail = _pytest(base, cache, tests[:1], timeout, DESELECT.get(m["module"], ()))
+    if status == "survived" and len(tests) > 1:
+        status, more, tail = _pytest(base, cache, tests[1:], timeout - secs,
+                                     DESELECT.get(m["module"], ()))
+        secs += more
     shutil.rmtree(cache, ignore_errors=True)
     return {"status": status, "seconds": round(secs, 1), "tail": tail[-600:],
             "tests": "+".join(sorted(tests_extra)) or "base"}
