@@ -198,3 +198,49 @@ def test_energies_hand_worked():
     want_a0 = np.array([-fn_d / m[0], 0.0]) + g
     np.testing.assert_allclose(st.accelerations[0], want_a0, rtol=1e-9)
     np.testing.assert_allclose(st.accelerations[1], np.array([fn_d / m[1], 0.0]) + g, rtol=1e-9)
+
+
+def test_collision_time_and_suggested_step_hand_worked():
+    """tau_c = tau_c(b) tau_0 for two of the smallest spheres (a base sphere counts) at the
+    impact speed (eqs. 6-7), from the mpmath reference; the step is tau_c / 50."""
+    from collide.reference import reference
+
+    s = dem.chute_scene(n_particles=30, length=2.0, seed=1, impact_speed=0.8)
+    r = float(min(s.radii.min(), s.base_radii.min()))
+    kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(r / 2)
+    m_eff = 0.5 * 4 / 3 * math.pi * CHUTE.rho * r**3
+    g = 0.8
+    b = 1.5 * 1.25**0.6 * CHUTE.A * (kappa / m_eff) ** 0.4 * g**0.2
+    tau_c = float(reference(b, geometric=False).duration_force) * (1.25 * m_eff / kappa) ** 0.4 \
+        * g**-0.2
+    assert dem.collision_time(s) == pytest.approx(tau_c, rel=1e-10)
+    assert suggest_timestep(s) == pytest.approx(tau_c / 50, rel=1e-10)
+    # without damping: the elastic duration
+    s0 = s.replace(damping=False)
+    tau_e = float(reference(0.0, geometric=False).duration_force) * (1.25 * m_eff / kappa) ** 0.4 \
+        * g**-0.2
+    assert dem.collision_time(s0) == pytest.approx(tau_e, rel=1e-10)
+
+
+def test_initial_angular_accelerations_of_a_sliding_contact():
+    """Two overlapping spheres with relative tangential motion: torque a_i F_t with
+    F_t = -sign(v_t) min(gamma_t |v_t|, mu F_n), a_i = R_i - xi/2, I = (2/5) m R^2."""
+    R1, R2, xi, mu, gamma_t = 0.01, 0.02, 1e-4, 0.3, 50.0
+    pos = [[0.3, 0.2], [0.3 + R1 + R2 - xi, 0.2]]  # n = +x, t = z x n = +y
+    vel = [[0.0, 0.4], [0.0, -0.1]]
+    spins = [2.0, 5.0]
+    s = Scene(positions=pos, radii=[R1, R2], base_positions=np.zeros((0, 2)), base_radii=[],
+              length=1.0, material=CHUTE, velocities=vel, spins=spins, gravity=0.0, mu=mu,
+              gamma_t=gamma_t, damping=False)
+    st = initial_state(s)
+    kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(R1 * R2 / (R1 + R2))
+    fn = kappa * xi**1.5
+    a1, a2 = R1 - xi / 2, R2 - xi / 2
+    vt = (vel[0][1] - vel[1][1]) + spins[0] * a1 + spins[1] * a2
+    ft = -math.copysign(1.0, vt) * min(gamma_t * abs(vt), mu * fn)
+    m = [4 / 3 * math.pi * CHUTE.rho * r**3 for r in (R1, R2)]
+    inertia = [0.4 * mk * r**2 for mk, r in zip(m, (R1, R2))]
+    np.testing.assert_allclose(st.angular_accelerations,
+                               [a1 * ft / inertia[0], a2 * ft / inertia[1]], rtol=1e-9)
+    np.testing.assert_allclose(st.accelerations[0], [-fn / m[0], ft / m[0]], rtol=1e-9)
+    np.testing.assert_allclose(st.accelerations[1], [fn / m[1], -ft / m[1]], rtol=1e-9)

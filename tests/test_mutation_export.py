@@ -83,3 +83,11 @@ def test_tangential_factor_hand_worked(tmp_path):
     Y, eta, nu, xg, mu = (float(line.group(k)) for k in range(1, 6))
     assert (Y, nu, mu) == (mat.Y, mat.nu, scene.mu)
     assert xg == pytest.approx(x_gamma, rel=1e-12)
+
+
+def test_deck_without_gravity_has_no_gravity_fix(tmp_path):
+    scene = chute_scene(**dict(KW, gravity=0.0, impact_speed=0.5))
+    lammps(scene, tmp_path)
+    deck = (tmp_path / "in.lammps").read_text()
+    assert "gravity" not in deck.replace("# ", "").split("fix             move")[1]
+    assert "fix             move free nve/sphere" in deck

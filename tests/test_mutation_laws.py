@@ -143,3 +143,38 @@ def test_swapping_spheres_keeps_restitution_for():
     e21 = collision.restitution_for(g, GLASS, R_GLASS, STEEL, R_STEEL, A=2e-6)
     np.testing.assert_allclose(e12, e21, rtol=1e-14)
     assert np.all(np.diff(e12) < 0)  # faster impacts are more damped (b ~ g^(1/5))
+
+
+# --- the laws of collide.contact on their own ------------------------------------------------
+def test_elastic_duration_law_against_quadrature():
+    """contact.elastic_duration(m_eff, kappa, g): (2 x_max / g) int_0^1 du / sqrt(1 - u^(5/2))."""
+    from collide import contact
+
+    integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
+    for m_eff, kappa, g in ((1e-3, 1e8, 0.5), (2.0, 3e10, 7.0)):
+        x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
+        assert contact.elastic_duration(m_eff, kappa, g) == pytest.approx(
+            2 * x_max / g * integral, rel=1e-12)
+
+
+def test_dimensionless_force_and_rhs_are_eq6():
+    """x'' = -(5/4) x^(3/2) - b sqrt(x) x' (eq. 6); the force is its negative."""
+    from collide import contact
+
+    for x, v, b in ((0.3, 0.7, 0.2), (1.2, -0.4, 3.0), (0.05, 1.0, 0.0)):
+        want = -(1.25 * x**1.5 + b * math.sqrt(x) * v)
+        assert contact.dimensionless_rhs(x, v, b) == pytest.approx(want, rel=1e-14)
+        assert contact.dimensionless_force(x, v, b) == pytest.approx(-want, rel=1e-14)
+
+
+def test_ramirez_series_against_reference_at_small_b():
+    """e = 1 - C1 q + C2 q^2 + O(q^3), q = b (4/5)^(3/5) (geometric end). Tolerance: the
+    printed digits of C1 (1e-5) and C2 (2e-4, tests/test_reference.py) plus 3 q^3; a wrong
+    coefficient or variable is off by ~q = 1e-3."""
+    for b in (1e-3, 3e-3):
+        ref = float(reference(b).e_geometric)
+        q = b * 0.8**0.6
+        assert collision.ramirez_series(b) == pytest.approx(ref, abs=1e-5 * q + 2e-4 * q**2
+                                                            + 3 * q**3)
+        assert collision.ramirez_series(b, order=1) == pytest.approx(ref, abs=q**2)
+        assert abs(collision.ramirez_series(b, order=1) - ref) > 0.5 * q**2  # C2 matters
