@@ -60,9 +60,11 @@ MODULES = {
                                    T + "test_scaling_properties.py",
                                    DC + "test_restitution_unequal_spheres",
                                    DC + "test_elastic_force_is_minus_energy_gradient"]),
-    "collide/ode.py": (5, [C + "test_ode_matches_reference", C + "test_ode_durations_and_compression",
+    "collide/ode.py": (5, [C + "test_ode_matches_reference",
+                           C + "test_ode_durations_and_compression",
                            C + "test_force_end_precedes_geometric_end"]),
-    "collide/fast.py": (5, [C + "test_fast_scalar_and_shape", C + "test_fast_at_points_not_used_in_the_fit",
+    "collide/fast.py": (5, [C + "test_fast_scalar_and_shape",
+                            C + "test_fast_at_points_not_used_in_the_fit",
                             C + "test_fast_on_the_grid_and_beyond",
                             T + "test_restitution_properties.py"]),
     "collide/collision.py": (6, [C + "test_bad_b", C + "test_bad_choices_and_speed",
@@ -119,12 +121,29 @@ HAND = [
      "duration piece used beyond its range"),
 ]
 
+# mutants judged equivalent (no observable behaviour changes) or unreachable, by hand,
+# with the reason; excluded from the kill rate (docs/mutation.md lists them)
+EQUIVALENT = {
+    "m7d5029": "solve() pads the batch to a power of two: (n+1).bit_length() only pads more",
+    "m2efb56": "_max_rows is a cap on cell rows (4 N + 16): spheres beyond share the last "
+               "row, which stays correct; 17 changes nothing observable",
+    "ma13f07": "< vs <= at the list cut-off R_i + R_j + skin: a pair exactly at the cut has "
+               "no force (r >= R_i + R_j) and is listed or not without effect",
+    "m5c2b28": "dt > tau_c/20 vs dt >= tau_c/20: differs only at exact equality",
+    "me1f9c3": "the clamp of the sphere's column only acts when x/cx rounds up to ncx; the "
+               "searched columns (ncx-1, 0, 1) still hold every partner within the cut",
+    "md68844": "b == B exactly: the tail and the last piece agree there to 1e-12",
+    "me0cb95": "unreachable: the fallback step of timestep_for runs only when collide.dem "
+               "cannot be imported",
+}
+
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}
 CMP_OPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt,
            ast.Eq: ast.NotEq, ast.NotEq: ast.Eq}
 STRINGS = {"force": "geometric", "geometric": "force"}
 # symmetric functions: swapping their arguments is an equivalent mutant
-SYMMETRIC = {"isinstance", "getattr", "min", "max", "minimum", "maximum", "hypot", "effective_mass", "effective_radius",
+SYMMETRIC = {"isinstance", "getattr", "min", "max", "minimum", "maximum", "hypot",
+             "effective_mass", "effective_radius",
              "_effective_radius"}
 # compiler, cache and dataclass flags; the material table (data, not code)
 NO_MUTATE_KEYWORDS = {"cache", "inline", "frozen", "eq", "kind", "maxsize", "fastmath", "copy",
@@ -324,7 +343,8 @@ def _warm(slot, tests_extra):
     where = subprocess.run([sys.executable, "-c", "import collide; print(collide.__file__)"],
                            cwd=base, env=_env(base, cache), capture_output=True, text=True)
     if not where.stdout.startswith(str(base)):
-        raise SystemExit(f"the tests would not import the mutated copy: {where.stdout}{where.stderr}")
+        raise SystemExit("the tests would not import the mutated copy: "
+                         f"{where.stdout}{where.stderr}")
     if cache.exists():
         shutil.rmtree(cache)
     status, secs, tail = _pytest(base, cache, [T + "test_dem_collision.py", T + "test_dem_run.py"],
@@ -430,17 +450,37 @@ def report(mutants, results):
         if r is None:
             continue
         st = r["status"]
+        if st == "survived" and m["id"] in EQUIVALENT:
+            st = "equivalent"
         counts[st] = counts.get(st, 0) + 1
         if st in ("survived", "timeout", "incompetent", "equivalent"):
-            rows.append(f"  {m['id']} {st:11s} {m['module']}:{m['line']} [{m['op']}] "
-                        f"{m['old']!r} -> {m['new']!r}")
+            why = EQUIVALENT.get(m["id"], "") if st == "equivalent" else ""
+            rows.append(f"| {m['id']} | {st} | {m['module']}:{m['line']} | {m['op']} | "
+                        f"`{_short(m['old'])}` -> `{_short(m['new'])}` | {why} |")
+    before = {}
+    for m in mutants:
+        r = results.get(m["id"])
+        if r is not None:
+            st = r.get("before", r["status"])
+            st = "equivalent" if st == "survived" and m["id"] in EQUIVALENT else st
+            before[st] = before.get(st, 0) + 1
+    mb = sum(v for k, v in before.items() if k in ("killed", "survived", "timeout"))
+    if mb:
+        kb = before.get("killed", 0) + before.get("timeout", 0)
+        print(f"before the new tests: {kb}/{mb} = {100 * kb / mb:.1f} %  {json.dumps(before)}")
     meaningful = sum(v for k, v in counts.items() if k in ("killed", "survived", "timeout"))
     kill = counts.get("killed", 0) + counts.get("timeout", 0)
     print(json.dumps(counts, sort_keys=True))
     if meaningful:
         print(f"kill rate {kill}/{meaningful} = {100 * kill / meaningful:.1f} % "
               "(timeouts count as killed; equivalent and incompetent excluded)")
+    print("| id | status | where | op | mutation | why equivalent |\n|---|---|---|---|---|---|")
     print("\n".join(rows))
+
+
+def _short(text, n=70):
+    text = " ".join(text.split()).replace("|", "\\|")
+    return text if len(text) <= n else text[: n - 3] + "..."
 
 
 if __name__ == "__main__":
