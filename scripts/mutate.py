@@ -362,18 +362,29 @@ def run_one(m, slot, warm, tests_extra, timeout):
     if m["module"] not in NUMBA_MODULES:
         shutil.rmtree(cache)
         shutil.copytree(warm[slot], cache)
-    tests = MODULES[m["module"]][1] + sorted(
-        t for t in tests_extra if m["module"] in EXTRA.get(Path(t).name, tuple(MODULES)))
-    # two stages: the cheap first file alone (most mutants die there, and the heavy imports
-    # of the others are never paid), then the rest
-    status, secs, tail = _pytest(base, cache, tests[:1], timeout, DESELECT.get(m["module"], ()))
-    if status == "survived" and len(tests) > 1:
-        status, more, tail = _pytest(base, cache, tests[1:], timeout - secs,
+    tests = MODULES[m["module"]][1]
+    extra = sorted(t for t in tests_extra if m["module"] in EXTRA.get(Path(t).name, tuple(MODULES)))
+    # stages: the cheap first file alone (most mutants die there, and the heavy imports of
+    # the others are never paid), then the rest, then (for a survivor) the new tests, so
+    # that one pass gives the kill rate before and after them
+    secs, before = 0.0, None
+    for stage in (tests[:1], tests[1:], extra):
+        if not stage:
+            continue
+        if stage is extra:
+            before = status
+        status, more, tail = _pytest(base, cache, stage, timeout - secs,
                                      DESELECT.get(m["module"], ()))
         secs += more
+        if status != "survived":
+            break
     shutil.rmtree(cache, ignore_errors=True)
-    return {"status": status, "seconds": round(secs, 1), "tail": tail[-600:],
-            "tests": "+".join(sorted(tests_extra)) or "base"}
+    out = {"status": status, "seconds": round(secs, 1), "tail": tail[-600:],
+           "tests": "+".join(extra) or "base"}
+    if before is not None:
+        out["before"] = before
+    return out
+
 
 
 def _load():
@@ -412,6 +423,10 @@ def main(argv=None):
         todo = [m for m in mutants if results.get(m["id"], {}).get("status") == "survived"]
     elif args.only == "pending":
         todo = [m for m in mutants if m["id"] not in results]
+    elif args.only == "pending+survived":
+        todo = [m for m in mutants if m["id"] not in results
+                or (results[m["id"]]["status"] == "survived" and extra
+                    and results[m["id"]].get("tests") == "base")]
     elif args.only == "all":
         todo = mutants
     else:
@@ -434,7 +449,7 @@ def main(argv=None):
         for k, (m, res) in enumerate(pool.map(task, todo), 1):
             prev = results.get(m["id"], {})
             res.update(module=m["module"], line=m["line"], op=m["op"], old=m["old"], new=m["new"])
-            if prev.get("status") and prev.get("tests") != res["tests"]:
+            if prev.get("status") and prev.get("tests") != res["tests"] and "before" not in res:
                 res["before"] = prev.get("before", prev["status"])
             results[m["id"]] = res
             _save(results)
