@@ -178,3 +178,16 @@ def test_ramirez_series_against_reference_at_small_b():
                                                             + 3 * q**3)
         assert collision.ramirez_series(b, order=1) == pytest.approx(ref, abs=q**2)
         assert abs(collision.ramirez_series(b, order=1) - ref) > 0.5 * q**2  # C2 matters
+
+
+def test_characteristic_scales_are_the_elastic_compression_and_its_time():
+    """xi_0 of eq. (7) is the maximal compression of an elastic impact at speed g (energy:
+    (1/2) m g^2 = (2/5) kappa x^(5/2)), and tau_0 = xi_0 / g."""
+    from collide import contact
+
+    for m_eff, kappa, g in ((1e-3, 1e8, 0.5), (2.0, 3e10, 7.0)):
+        x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
+        assert contact.xi0(m_eff, kappa, g) == pytest.approx(x_max, rel=1e-14)
+        assert contact.tau0(m_eff, kappa, g) == pytest.approx(x_max / g, rel=1e-14)
+        assert contact.hertz_energy(x_max, kappa) == pytest.approx(0.5 * m_eff * g**2,
+                                                                   rel=1e-13)
