@@ -278,12 +278,14 @@ def select():
     for c in chosen:
         by_module.setdefault(c["module"], []).append(c)
     chosen = [c for group in zip_longest(*by_module.values()) for c in group if c is not None]
+    hand = []
     for module, old, new, what in HAND:
         src = (ROOT / module).read_text()
         if old == new or src.count(old) != 1:
             continue
-        chosen.append({"module": module, "op": "hand", "line": src[:src.index(old)].count("\n") + 1,
+        hand.append({"module": module, "op": "hand", "line": src[:src.index(old)].count("\n") + 1,
                        "old": old, "new": new, "source": src.replace(old, new), "where": what})
+    chosen = hand + chosen  # the named bugs first
     for c in chosen:  # stable ids: a change elsewhere does not rename a mutant
         key = f"{c['module']}:{c['line']}:{c['op']}:{c['old']}:{c['new']}"
         c["id"] = "m" + hashlib.sha1(key.encode()).hexdigest()[:6]
