@@ -323,12 +323,16 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window):
         if saved["step"] != state.step or pending:
             checkpoint()
     except SimulationError as exc:
+        if bar is not None:
+            bar.leave = False  # the error's one line replaces the bar
         if folder is not None:
             path = folder.write_failure(exc, saved["time"])
             exc.args = (f"{exc.args[0] if exc.args else exc}; details in {path}, the last good "
                         f"checkpoint (t = {saved['time']:.6g} s) is kept",)
         raise
     except BaseException as exc:
+        if bar is not None:
+            bar.leave = False
         if not _interrupted(exc):
             raise
         where = f"stopped at t = {state.time:.6g} s (step {state.step}) of {total_steps * dt:.6g} s"
