@@ -19,7 +19,10 @@ ROOT = Path(__file__).resolve().parents[2]
 def cli(argv, capsys):
     """``collide argv`` in-process: (exit code, stdout, stderr)."""
     capsys.readouterr()
-    code = main([str(a) for a in argv])
+    try:
+        code = main([str(a) for a in argv])
+    except BaseException as exc:  # noqa: BLE001 - main must return its code, never raise
+        code = f"raised {type(exc).__name__}"
     cap = capsys.readouterr()
     return code, cap.out, cap.err
 
