@@ -246,6 +246,7 @@ def test_a_concurrent_writer_is_refused_with_one_line_and_its_lock_dies_with_it(
         time.sleep(60)
 
     pid = fork(hold)
+    os.close(w)  # so that the read ends if the child dies without the lock
     try:
         assert os.read(r, 1) == b"x"
         code, out, err = cli(["chute", "--particles", "10", "--out", folder, "--no-progress"],
@@ -254,6 +255,7 @@ def test_a_concurrent_writer_is_refused_with_one_line_and_its_lock_dies_with_it(
         with pytest.raises(ResultsFolderError, match="in use"):
             run(SCENE, out=folder, progress=False)
     finally:
+        os.close(r)
         os.kill(pid, signal.SIGKILL)
         wait(pid)
     assert_resumes_identically(folder, whole)  # SIGKILL released the lock
