@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from collide.cli import main
 
 #: a token that means a non-finite number in printed output

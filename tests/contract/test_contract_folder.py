@@ -2,7 +2,6 @@
 resumes bit-identical to an uninterrupted one) or is refused with a ResultsFolderError naming
 the file; kills mid-write, a second writer and stale locks."""
 
-import json
 import os
 import shutil
 import signal
@@ -206,7 +205,7 @@ def test_a_stale_lock_of_a_dead_process_is_taken_over(folder, whole, capsys):
     (folder / "collide.lock").write_text(f"{dead}\n")
     capsys.readouterr()
     assert_resumes_identically(folder, whole)
-    assert f"stale lock" in capsys.readouterr().err
+    assert "stale lock" in capsys.readouterr().err
 
 
 def fork(fn, stderr=None):
