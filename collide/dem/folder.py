@@ -184,7 +184,7 @@ def _state_of(data: dict, none: list):
         if f.name in none:
             kw[f.name] = None
             continue
-        a = data[f"state_{f.name}"]
+        a = data[f"state_{f.name}"] if f"state_{f.name}" in data else data[f.name]  # 0.1.0
         kw[f.name] = a.item() if a.ndim == 0 else a
     return State(**kw)
 
@@ -405,10 +405,20 @@ class ResultsFolder:
         try:
             meta = json.loads(str(data["meta"]))
             state = _state_of(data, meta.get("none_fields", []))
-            series = np.asarray(data["series"], dtype=np.float64)
+            if "series" in data:
+                series = np.asarray(data["series"], dtype=np.float64)
+            else:  # a checkpoint of collide 0.1.0: its series lives in series.npz only
+                old = _read_npz(self.path / "series.npz")
+                series = np.column_stack([old[k] for k in old])[: int(meta["n_series"])]
+                if series.shape[0] != int(meta["n_series"]):
+                    raise _Corrupt(f"series.npz holds {series.shape[0]} rows, the checkpoint "
+                                   f"{meta['n_series']}")
+                meta.setdefault("scene", str(data["scene"]))
             chunk = int(meta["chunk"])
             float(meta["dt"])
             meta["fingerprint"]
+        except _Corrupt as exc:
+            raise _Corrupt(f"the series.npz it needs is unusable: {exc}") from None
         except (KeyError, ValueError, TypeError) as exc:
             raise _Corrupt(f"it is not a checkpoint of this collide ({type(exc).__name__}: "
                            f"{exc})") from None
@@ -445,8 +455,8 @@ class ResultsFolder:
                 say(f"{reasons[0]}; resuming from {path} (t = {ck.state.time:.6g} s) instead")
             return ck
         raise ResultsFolderError(
-            f"{reasons[0]} and {reasons[1].split(' ', 1)[1]}: no usable checkpoint of "
-            f"{self.path}; move the folder away (or delete it) to start the run afresh")
+            f"{reasons[0]}; {reasons[1]}: no usable checkpoint in {self.path}; move the "
+            "folder away (or delete it) to start the run afresh")
 
     def resume(self, fingerprint: str) -> Checkpoint:
         """The checkpoint to continue from, for a run of the scene with ``fingerprint``.

@@ -2,6 +2,7 @@
 resumes bit-identical to an uninterrupted one) or is refused with a ResultsFolderError naming
 the file; kills mid-write, a second writer and stale locks."""
 
+import json
 import os
 import shutil
 import signal
@@ -184,6 +185,20 @@ def test_a_deleted_series_does_not_resume_with_a_short_history(folder, whole):
     delete(folder / "series.npz")
     res = assert_resumes_identically(folder, whole)
     assert res.series["t"].size == whole.series["t"].size == 7
+
+
+def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
+    """The format before issue 9: state fields under their own names, no series, no checksum."""
+    with np.load(folder / "checkpoint.npz") as f:
+        data = {k: f[k] for k in f.files}
+    new = json.loads(str(data["meta"]))
+    meta = {"dt": new["dt"], "chunk": new["chunk"], "n_series": len(data["series"]),
+            "fingerprint": new["fingerprint"], "version": new["version"]}  # 0.1.0's keys
+    old = {k.removeprefix("state_"): v for k, v in data.items() if k.startswith("state_")}
+    np.savez(folder / "checkpoint.npz", meta=json.dumps(meta), scene=new["scene"], **old)
+    (folder / "checkpoint.prev.npz").unlink()
+    np.savez(folder / "series.npz", **load_series(folder))  # no checksum either
+    assert_resumes_identically(folder, whole)
 
 
 def test_resume_keeps_two_checkpoints(folder):
