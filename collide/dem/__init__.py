@@ -10,7 +10,8 @@ rough base of fixed spheres, gravity tilted by the slope.
 Modules: :mod:`.scene` (the immutable :class:`Scene` and :func:`chute_scene`),
 :mod:`.space` (periodic geometry), :mod:`.neighbours` (cell and Verlet lists),
 :mod:`.kernel` (the compiled step), :mod:`.simulate` (state, stepping, time
-step), :mod:`.runner` (runs, checkpoints, results folders), :mod:`.observe`
+step), :mod:`.runner` (runs, checkpoints), :mod:`.folder` (the results
+folder: lock, atomic checksummed files, two checkpoints), :mod:`.observe`
 (profiles, temperature, steady state).
 """
 
