@@ -187,6 +187,20 @@ def test_a_deleted_series_does_not_resume_with_a_short_history(folder, whole):
     assert res.series["t"].size == whole.series["t"].size == 7
 
 
+def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
+    """The format before issue 9: state fields under their own names, no series, no checksum."""
+    with np.load(folder / "checkpoint.npz") as f:
+        data = {k: f[k] for k in f.files}
+    new = json.loads(str(data["meta"]))
+    meta = {"dt": new["dt"], "chunk": new["chunk"], "n_series": len(data["series"]),
+            "fingerprint": new["fingerprint"], "version": new["version"]}  # 0.1.0's keys
+    old = {k.removeprefix("state_"): v for k, v in data.items() if k.startswith("state_")}
+    np.savez(folder / "checkpoint.npz", meta=json.dumps(meta), scene=new["scene"], **old)
+    (folder / "checkpoint.prev.npz").unlink()
+    np.savez(folder / "series.npz", **load_series(folder))  # no checksum either
+    assert_resumes_identically(folder, whole)
+
+
 def test_resume_keeps_two_checkpoints(folder):
     with np.load(folder / "checkpoint.npz") as a, np.load(folder / "checkpoint.prev.npz") as b:
         assert float(a["time"]) == pytest.approx(PARTIAL) and float(b["time"]) < float(a["time"])
@@ -206,7 +220,7 @@ def test_a_stale_lock_of_a_dead_process_is_taken_over(folder, whole, capsys):
     (folder / "collide.lock").write_text(f"{dead}\n")
     capsys.readouterr()
     assert_resumes_identically(folder, whole)
-    assert f"stale lock" in capsys.readouterr().err
+    assert "stale lock" in capsys.readouterr().err
 
 
 def fork(fn, stderr=None):
@@ -246,6 +260,7 @@ def test_a_concurrent_writer_is_refused_with_one_line_and_its_lock_dies_with_it(
         time.sleep(60)
 
     pid = fork(hold)
+    os.close(w)  # so that the read ends if the child dies without the lock
     try:
         assert os.read(r, 1) == b"x"
         code, out, err = cli(["chute", "--particles", "10", "--out", folder, "--no-progress"],
@@ -254,6 +269,7 @@ def test_a_concurrent_writer_is_refused_with_one_line_and_its_lock_dies_with_it(
         with pytest.raises(ResultsFolderError, match="in use"):
             run(SCENE, out=folder, progress=False)
     finally:
+        os.close(r)
         os.kill(pid, signal.SIGKILL)
         wait(pid)
     assert_resumes_identically(folder, whole)  # SIGKILL released the lock
