@@ -159,7 +159,8 @@ def _end_conds(end):
     return _COND[end]
 
 
-def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps):
+def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps,
+                 adjoint=None):
     # Bisection, not Newton: where the force crosses zero slowly (large b) the
     # Newton step is dominated by rounding and never meets its step-size test.
     # Every condition here falls through zero (flip=True: no sign detection, whose
@@ -170,19 +171,19 @@ def _solve_phase(solver, s0, state0, args, cond, rtol, atol, saveat, max_steps):
         dfx.ODETerm(_vector_field), solver, t0=s0, t1=s_max, dt0=None, y0=state0, args=args,
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
         event=dfx.Event(cond, root_finder=root), saveat=saveat, max_steps=max_steps,
-        throw=False)
+        throw=False, **({} if adjoint is None else {"adjoint": adjoint}))
 
 
-def _solve_one(b, end, solver_name, rtol, atol, max_steps):
+def _solve_one(b, end, solver_name, rtol, atol, max_steps, adjoint=None):
     """Scalar b -> (e, tau_c, x_max, n_steps, ok) with float64 leaves."""
     solver = SOLVERS[solver_name]()
     b = jnp.asarray(b, dtype=jnp.float64)
     args, state0 = _start(b)
     s1 = _solve_phase(solver, state0[1] * 0.0, state0, args, _COND["vmax"], rtol, atol,
-                      dfx.SaveAt(t1=True), max_steps)
+                      dfx.SaveAt(t1=True), max_steps, adjoint)
     mid = _turn(s1)
     s2 = _solve_phase(solver, s1.ts[-1], mid, args, _end_conds(end), rtol, atol,
-                      dfx.SaveAt(t1=True), max_steps)
+                      dfx.SaveAt(t1=True), max_steps, adjoint)
     y, v, tau, dis, _ = (a[-1] for a in s2.ys)
     ok1 = s1.result == dfx.RESULTS.event_occurred
     ok = ok1 & (s2.result == dfx.RESULTS.event_occurred)
@@ -271,6 +272,48 @@ def solve_checked(b, end="force", **kwargs):
     return out
 
 
+@functools.lru_cache(maxsize=None)
+def differentiable(field="e", end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL,
+                   atol=DEFAULT_ATOL):
+    """A jax function b -> ``field`` ("e", "duration", "max_compression", ...) for any
+    shape of b, under jit/vmap/grad.
+
+    The derivative is a custom JVP: dq/db from one forward-mode solve
+    (``diffrax.ForwardMode``: the tangent of the trajectory is integrated with it, and
+    the event's root find is differentiated by the implicit function theorem,
+    dsigma*/db = -(dg/db)/(dg/dsigma) at the event g = 0). The tangent it returns is
+    (dq/db) db, linear in db, so ``jax.grad`` works too (and compiles in seconds, where
+    reverse mode through the checkpointed solve took minutes). A solve that misses its
+    end raises at run time (``equinox.branched_error_if``) with diffrax's message.
+    """
+    messages = [failure_message(k) for k in range(_n_results())]
+    rtol, atol = float(rtol), float(atol)
+
+    def value(b):
+        out = _solve_one(b, end, solver, rtol, atol, _MAX_STEPS, dfx.ForwardMode())
+        code = jnp.where(out["ok"], 0, out["result"])
+        return eqx.branched_error_if(out[field], ~out["ok"], code, messages)
+
+    @jax.custom_jvp
+    def one(b):
+        return value(b)
+
+    @one.defjvp
+    def one_jvp(primals, tangents):
+        (b,), (db,) = primals, tangents
+        q, dq = jax.jvp(value, (b,), (jnp.ones_like(b),))
+        return q, dq * db
+
+    return jax.jit(jnp.vectorize(one))
+
+
+def _n_results():
+    try:
+        return len(dfx.RESULTS._index_to_message)
+    except AttributeError:  # equinox internals moved
+        return 32
+
+
 def solve_batch(end="force", *, solver=DEFAULT_SOLVER, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
     """The jitted, vmapped solver itself: 1-D float64 jax array of b -> dict (benchmarks)."""
     return _compiled(end, solver, float(rtol), float(atol), True)
@@ -324,5 +367,3 @@ def _compiled_trajectory(end, solver_name, rtol, atol, n):
 
     return jax.jit(run)
 
-
-del eqx
