@@ -390,3 +390,27 @@ def test_csv_with_bom_and_capitalised_header(tmp_path):
 def test_sigma_of_the_wrong_shape():
     with pytest.raises(InputError, match="^sigma has shape"):
         fit_restitution(G, np.full(G.size, 0.9), [0.1, 0.2], material_1=GLASS, radius_1=R)
+
+
+def test_a_saved_fitted_material_runs_in_the_dem(tmp_path):
+    """Fit -> save -> load -> DEM: the DEM's head-on collisions with the loaded material
+    reproduce the fitted e(v) to the DEM's accuracy at its default step (1e-4,
+    tests/test_dem_collision.py)."""
+    from collide.dem import Scene, advance, collision_time, initial_state, suggest_timestep
+
+    chute, r = material("chute"), 0.05
+    g = np.array([0.3, 1.0, 3.0])
+    e = model_restitution(g, chute.A, material_1=chute, radius_1=r)
+    res = fit_restitution(g, e, material_1=chute.replace(A=None), radius_1=r)
+    path = save_materials(tmp_path / "fitted.toml", res.as_material("fitted chute", chute))
+    fitted = load_materials(path)["fitted chute"]
+    for v, e_fit in zip(g, res.model):
+        s = Scene(positions=[[0.5, 0.3], [0.5, 0.3 + 2 * r]], radii=(r, r),
+                  base_positions=np.zeros((0, 2)), base_radii=[], length=1.0, material=fitted,
+                  mu=0.0, gravity=0.0, velocities=[[0.0, v / 2], [0.0, -v / 2]],
+                  impact_speed=v, friction=False, rotation=False)
+        dt = suggest_timestep(s)
+        n = int(1.6 * collision_time(s) / dt) + 5
+        st = advance(s, initial_state(s), n, dt)
+        e_dem = (st.velocities[1, 1] - st.velocities[0, 1]) / v
+        assert abs(e_dem - e_fit) < 1e-4
