@@ -250,27 +250,22 @@ def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
 @numba.njit(inline="always")
 def _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
     """For spheres lo..hi-1: the second kick of the last step (if ``kick``: the
-    accelerations from ``forces`` (T, N, 3), summed over its first axis in order),
+    accelerations from ``forces`` (N, 3): fx, fy, torque),
     then the first kick, drift and velocity prediction of the next.
 
     Returns (largest squared move since the build, a failing sphere or -1, its status,
     a sphere whose kicked velocity or spin is not finite or -1)."""
     pos, vel, acc, accp = k.pos, k.vel, k.acc, k.accp
     dt = p.dt
-    T = forces.shape[0]
     d2max = 0.0
     bad = -1
     why = OK
     kbad = -1
     for i in range(lo, hi):
         if kick:
-            f0 = forces[0, i, 0]
-            f1 = forces[0, i, 1]
-            f2 = forces[0, i, 2]
-            for u in range(1, T):
-                f0 += forces[u, i, 0]
-                f1 += forces[u, i, 1]
-                f2 += forces[u, i, 2]
+            f0 = forces[i, 0]
+            f1 = forces[i, 1]
+            f2 = forces[i, 2]
             a0 = f0 * k.inv_m[i] + p.gx
             a1 = f1 * k.inv_m[i] + p.gy
             acc[i, 0] = a0
@@ -280,8 +275,8 @@ def _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
             if rotation:
                 k.ang[i] = f2 * k.inv_I[i]
                 k.spin[i] += h * k.ang[i]
-            if not (abs(vel[i, 0]) + abs(vel[i, 1]) + abs(k.spin[i]) < np.inf) and kbad < 0:
-                kbad = i
+            if rotation and not abs(k.spin[i]) < np.inf and kbad < 0:
+                kbad = i  # (a non-finite velocity shows in the drift below)
         vx = vel[i, 0] + h * acc[i, 0]
         vy = vel[i, 1] + h * acc[i, 1]
         vel[i, 0] = vx
@@ -322,16 +317,11 @@ def _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
 def _kick(k, p, lo, hi, forces, h, rotation):
     """The second kick alone (the last step of a call); returns a sphere with a
     non-finite velocity or spin, or -1."""
-    T = forces.shape[0]
     bad = -1
     for i in range(lo, hi):
-        f0 = forces[0, i, 0]
-        f1 = forces[0, i, 1]
-        f2 = forces[0, i, 2]
-        for u in range(1, T):
-            f0 += forces[u, i, 0]
-            f1 += forces[u, i, 1]
-            f2 += forces[u, i, 2]
+        f0 = forces[i, 0]
+        f1 = forces[i, 1]
+        f2 = forces[i, 2]
         a0 = f0 * k.inv_m[i] + p.gx
         a1 = f1 * k.inv_m[i] + p.gy
         k.acc[i, 0] = a0
@@ -354,14 +344,28 @@ def _strip_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
     return _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping)
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip_kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
-    return _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation)
+@numba.njit(inline="always")
+def _sum_strip(acc_f, lo, hi):
+    """acc_f[0, lo:hi] = acc_f[0, lo:hi] + acc_f[1, lo:hi] + ..., in that order."""
+    for i in range(lo, hi):
+        for c in range(3):
+            tot = acc_f[0, i, c]
+            for u in range(1, acc_f.shape[0]):
+                tot += acc_f[u, i, c]
+            acc_f[0, i, c] = tot
 
 
 @numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip_kick(k, p, lo, hi, forces, h, rotation):
-    return _kick(k, p, lo, hi, forces, h, rotation)
+def _strip_kick_drift(k, p, lo, hi, acc_f, vp, wp, h, kick, use_vel, rotation):
+    if kick:
+        _sum_strip(acc_f, lo, hi)
+    return _kick_drift(k, p, lo, hi, acc_f[0], vp, wp, h, kick, use_vel, rotation)
+
+
+@numba.njit(fastmath=_FASTMATH, cache=True)
+def _strip_kick(k, p, lo, hi, acc_f, h, rotation):
+    _sum_strip(acc_f, lo, hi)
+    return _kick(k, p, lo, hi, acc_f[0], h, rotation)
 
 
 @numba.njit(inline="always")
@@ -404,7 +408,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     h = 0.5 * p.dt
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
-    forces = np.zeros((1, N, 3))
+    forces = np.zeros((N, 3))  # fx, fy, torque
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     status = OK
@@ -441,8 +445,8 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
         # forces at the new positions and predicted velocities
-        forces[:, :, :] = 0.0
-        st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces[0], friction, rotation,
+        forces[:, :] = 0.0
+        st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces, friction, rotation,
                                       damping)
         if wv > worst:
             worst = wv
