@@ -9,7 +9,7 @@ rough base of fixed spheres, gravity tilted by the slope.
 
 Modules: :mod:`.scene` (the immutable :class:`Scene` and :func:`chute_scene`),
 :mod:`.space` (periodic geometry), :mod:`.neighbours` (cell and Verlet lists),
-:mod:`.kernel` (the compiled step), :mod:`.simulate` (state, stepping, time
+:mod:`.kernel` (the compiled step, serial or threaded), :mod:`.simulate` (state, stepping, time
 step), :mod:`.runner` (runs, checkpoints, results folders), :mod:`.observe`
 (profiles, temperature, steady state).
 """
@@ -19,8 +19,9 @@ from .observe import (Frames, Profiles, SteadyState, density_profile, folder_pro
                       time_averaged_profiles, velocity_profile)
 from .runner import RunResult, code_version, load_checkpoint, run, summary
 from .scene import GRAVITY, Scene, chute_scene, default_gamma_t, scene_from_dict, scene_to_dict
-from .simulate import (SimulationError, State, advance, collision_time, initial_state,
-                       kinetic_energy, resolve_timestep, suggest_timestep, total_energy)
+from .simulate import (TARGET_E_ERROR, SimulationError, State, advance, collision_time,
+                       contact_forces, initial_state, kinetic_energy, resolve_timestep,
+                       steps_for_error, suggest_timestep, total_energy)
 
 __all__ = [
     # scenes
@@ -28,6 +29,7 @@ __all__ = [
     # stepping
     "State", "initial_state", "advance", "suggest_timestep", "collision_time",
     "resolve_timestep", "SimulationError", "kinetic_energy", "total_energy",
+    "steps_for_error", "TARGET_E_ERROR", "contact_forces",
     # runs
     "run", "RunResult", "summary", "code_version", "load_checkpoint",
     # observables
