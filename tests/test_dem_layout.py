@@ -112,22 +112,28 @@ def test_state_round_trip_and_chunked_runs(flowing):
     assert {k for k, v in st.as_dict().items()} == {f.name for f in dataclasses.fields(State)}
 
 
-def test_stale_list_misses_no_contact(flowing):
-    """3000 steps of a dense flow with the default skin (a list reused over many steps)
-    equal the same run with skin 0, whose list is rebuilt at every step and holds
-    exactly the touching pairs: any contact missed by a stale list would show."""
+@pytest.mark.parametrize("kind", ["dense", "gas"])
+def test_stale_list_misses_no_contact(flowing, kind):
+    """3000 steps of a dense flow, and of a stirred gas, with the default skin (a list
+    reused over many steps) equal the same runs with skin 0, whose list is rebuilt at every step and
+    holds exactly the touching pairs: any contact missed by a stale list would show
+    (a rebuild at a move of one skin instead of half a skin does)."""
     s, dt = flowing
+    if kind == "gas":  # the released lattice, stirred: pairs close gaps > skin head-on
+        s = chute_scene(n_particles=120, length=1.5, seed=2)
+        s = s.replace(velocities=np.random.default_rng(3).normal(0.0, 3.0, (s.n, 2)))
     st = initial_state(s)
     stats_d, stats_0 = {}, {}
     a = advance(s, st, 3000, dt, stats=stats_d)
     b = advance(s.replace(skin=0.0), st, 3000, dt, stats=stats_0)
-    assert stats_0["n_builds"] == 3000 and stats_d["n_builds"] < 300
+    assert stats_0["n_builds"] == 3000 and stats_d["n_builds"] < 600
     scale = float(s.radii.mean())
     np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(a.velocities, b.velocities, rtol=0,
                                atol=1e-7 * np.abs(b.velocities).max())
     moved = np.hypot(*(a.positions - st.positions).T)
     assert np.median(moved) > 2 * s.skin  # the flow rearranged the contacts meanwhile
+    assert stats_d["n_builds"] > 2
 
 
 def test_numbering_does_not_change_the_physics(flowing):
