@@ -98,7 +98,7 @@ class State:
     list_start, list_index : ndarray of int
         The half list (CSR): row r's partners are rows
         ``list_index[list_start[r]:list_start[r + 1]]`` (all > r; rows >= n are
-        base spheres n_base - N + row).
+        base sphere row - n).
     list_reference : ndarray, shape (n, 2) or (0, 2)
         Positions of the list's rows when it was built [m] (the skin criterion).
     list_skin : float
