@@ -16,7 +16,7 @@ phases (the contact starts 0, 0.37 and 0.81 of a step after a step). LAMMPS:
 Cost. Both engines step a pair in microseconds, so the cost axis is the cost of the
 1000-sphere dense chute per simulated second at that dt: ``N / (dt * rate)``, with
 each engine's CPU-time rate measured side by side by ``dem_throughput.py`` (read
-from ``--throughput`` JSON, or measured here at 1000 spheres with ``--measure``).
+from its ``--throughput`` JSON; without one the x axis is steps per collision).
 At equal dt the cost ratio is the rate ratio; at equal error (e error 1e-4) it
 is the rate ratio times k_LAMMPS(1e-4) / k_collide(1e-4), each k interpolated
 log-log in the sweep. This is also the measurement behind
