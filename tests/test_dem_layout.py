@@ -171,6 +171,13 @@ def test_parallel_kernel(flowing):
                                atol=1e-11 * float(s.radii.mean()))
 
 
+@pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])
+def test_bad_thread_count_is_refused(flowing, threads):
+    s, dt = flowing
+    with pytest.raises(ValueError, match="threads = .* is invalid: must be an integer >= 1"):
+        advance(s, initial_state(s), 1, dt, threads=threads)
+
+
 def test_parallel_kernel_conserves_momentum():
     """Damping, friction, no gravity, no base, two threads: linear and angular momentum
     conserved to rounding (Newton's third law across the strips' accumulators)."""

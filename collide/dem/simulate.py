@@ -318,6 +318,8 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 0:
         raise InputError(f"nsteps = {nsteps!r} is invalid: must be an integer >= 0")
     nsteps = int(nsteps)
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise InputError(f"threads = {threads!r} is invalid: must be an integer >= 1")
     threads = int(threads)
     arrays = Arrays.of(scene) if arrays is None else arrays
     n = scene.n
