@@ -98,7 +98,7 @@ class State:
     list_start, list_index : ndarray of int
         The half list (CSR): row r's partners are rows
         ``list_index[list_start[r]:list_start[r + 1]]`` (all > r; rows >= n are
-        base spheres n_base - N + row).
+        base sphere row - n).
     list_reference : ndarray, shape (n, 2) or (0, 2)
         Positions of the list's rows when it was built [m] (the skin criterion).
     list_skin : float
@@ -318,6 +318,8 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 0:
         raise InputError(f"nsteps = {nsteps!r} is invalid: must be an integer >= 0")
     nsteps = int(nsteps)
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise InputError(f"threads = {threads!r} is invalid: must be an integer >= 1")
     threads = int(threads)
     arrays = Arrays.of(scene) if arrays is None else arrays
     n = scene.n
