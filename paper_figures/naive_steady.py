@@ -44,7 +44,8 @@ BUMPY = dict(base_kind="bumpy", base_bump=0.5)
 NAIVE_CHOICES = [dict(), SP(0.1), SP(0.3), SP(0.5), BUMPY, dict(gamma_c=200.0),
                  dict(gamma_c=2000.0), dict(mu=0.3), dict(mu=0.5),
                  dict(gamma_c=200.0, mu=0.5), dict(gamma_c=200.0, **SP(0.3)),
-                 dict(gamma_c=200.0, mu=0.5, **BUMPY)]
+                 dict(gamma_c=200.0, mu=0.5, **BUMPY), dict(gamma_c=200.0, mu=0.2),
+                 dict(gamma_c=200.0, mu=0.3)]
 #: choices under which the original and the correct scaling are rerun
 #: (gamma_c = 0.2: the tangential law that naive scaling gives alpha = 16)
 COLLAPSE_CHOICES = [SP(0.3), dict(mu=0.5), dict(gamma_c=0.2)]
