@@ -28,6 +28,7 @@ One integration gives both ends (the force end comes first). With the default
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -35,7 +36,7 @@ import mpmath
 
 from . import _validate as check
 
-__all__ = ["ReferenceResult", "reference", "ORDER"]
+__all__ = ["ReferenceResult", "reference", "derivative", "creep", "ORDER"]
 
 ORDER = 40  #: Taylor order per step
 
@@ -116,7 +117,12 @@ def reference(b, *, digits=40, geometric=True, order=ORDER, max_steps=10**6) -> 
     """
     bq = Fraction(b) if not isinstance(b, float) else Fraction(b)
     check.nonnegative("b", float(bq))
-    bits = int(digits * 3.33) + 40
+    # The force end is located by b v + (5/4) y^2 = 0, whose slope in sigma is only
+    # (5/2) y v there: an absolute error dv moves tau_c by ~ b dv / v'. The fixed-point
+    # precision is absolute, so large b needs more bits (4 digits per decade of b:
+    # digits=30 vs 45 then agree to 1e-25 on tau_c at b = 1e8; without, 2.5e-12).
+    extra = 4.0 * math.log10(float(bq)) if bq > 1 else 0.0
+    bits = int((digits + extra) * 3.33) + 40
     tol = 1 << 40  # tail below 2^-(bits-40)
     one = 1 << bits
     B = _fixed(bq, bits)
@@ -174,3 +180,78 @@ def reference(b, *, digits=40, geometric=True, order=ORDER, max_steps=10**6) -> 
                            duration_force=out["duration_force"],
                            duration_geometric=out.get("duration_geometric"),
                            max_compression=out["max_compression"], steps=steps)
+
+
+#: central-difference weights of order 8 for f'(b) (points b + k h, k = 1 .. 4)
+_D8 = (mpmath.mpf(4) / 5, -mpmath.mpf(1) / 5, mpmath.mpf(4) / 105, -mpmath.mpf(1) / 280)
+
+
+def derivative(b, quantity="e", end="force", *, digits=40, rel_step="1e-5"):
+    """d q / db (q = e or the duration tau_c) at b > 0 from the reference: an 8th-order
+    central difference with step h = rel_step * b, evaluated at ``digits`` digits.
+
+    Truncation ~ (h/b)^8 relative (the nearest singularity of q(b) is b = 0) and
+    rounding ~ 10^-digits / (h/b): 1e-40 and 1e-35 with the defaults, far below the
+    float64 values it checks. Returns an mpmath number.
+    """
+    check.positive("b", float(b))
+    with mpmath.workdps(digits + 10):
+        bm = mpmath.mpf(b)
+        h = bm * mpmath.mpf(rel_step)
+
+        def q(x):
+            r = reference(_exact(x), digits=digits,
+                          geometric=(end == "geometric"))
+            return r.e(end) if quantity == "e" else r.duration(end)
+
+        total = mpmath.mpf(0)
+        for k, w in enumerate(_D8, start=1):
+            total += w * (q(bm + k * h) - q(bm - k * h))
+        return total / h
+
+
+def _exact(x):
+    """An mpmath number as an exact Fraction (the reference's damping)."""
+    m, e = mpmath.mpf(x).man_exp
+    return Fraction(int(m)) * (Fraction(2) ** int(e))
+
+
+def creep(Y, *, digits=30, order=ORDER, max_steps=10**6):
+    """The geometric end's creep after the force end, in the universal variables.
+
+    With y = Y/b^2, v = V/b^5, sigma = b^3 S, tau = b T, the regularised eq. (6) becomes
+    the same system with b = 1. At the force end, V + (5/4) Y^2 = 0 (the force
+    vanishes), so everything that follows depends on one number, Y_f = b^2 y_end
+    (y_end^2 = x_end = (4/5) b e_force). This integrates the b = 1 system from
+    (Y, -(5/4) Y^2) to Y = 0 and returns ``(T, V_end)``: tau_geometric = tau_force +
+    b T(Y_f), e_geometric = -V_end(Y_f) / b^5. Y is a float or Fraction > 0.
+
+    Cost: about Y steps (the creep is stiff: rate 2 Y^2 in S).
+    """
+    Yq = _exact(Y) if isinstance(Y, mpmath.mpf) else Fraction(Y)
+    check.positive("Y", float(Yq))
+    extra = 2.0 * math.log10(float(Yq)) if Yq > 1 else 0.0
+    bits = int((digits + extra) * 3.33) + 40
+    tol = 1 << 40
+    one = 1 << bits
+    y = _fixed(Yq, bits)
+    v = -_fixed(Fraction(5, 4) * Yq * Yq, bits)
+    t = 0
+    h = max(one // (16 * (1 + int(Yq) ** 2)), 1)
+    steps = 0
+    with mpmath.workprec(bits + 20):
+        while steps < max_steps:
+            Ys, Vs, Ts = _series(y, v, t, one, h, order, bits)
+            tail = max(abs(c) for c in (Ys[-3:] + Vs[-3:] + Ts[-3:]))
+            if tail > tol:
+                h = int(h * 0.8 * float(Fraction(tol, tail)) ** (1.0 / order))
+                continue
+            steps += 1
+            y1 = sum(Ys)
+            if y1 <= 0:
+                py, pv, pt = (_poly(c, bits) for c in (Ys, Vs, Ts))
+                u = _root(lambda u: mpmath.polyval(py[::-1], u))
+                return mpmath.polyval(pt[::-1], u), mpmath.polyval(pv[::-1], u)
+            y, v, t = y1, sum(Vs), sum(Ts)
+            h = int(h * min(2.0, 0.9 * float(Fraction(tol, max(tail, 1))) ** (1.0 / order)))
+    raise RuntimeError(f"creep at Y = {float(Yq)!r} took more than {max_steps} steps")
