@@ -399,6 +399,8 @@ def damping_parameter(impact_speed, material_1, radius_1, material_2=None, radiu
     A : float, optional
         Dissipative constant [s] overriding the materials'.
 
+    Notes
+    -----
     ``impact_speed``, the radii and ``A`` may be jax arrays or tracers (``jax.grad``
     works in each); to differentiate in Y, nu, rho use :func:`restitution_si`.
     """

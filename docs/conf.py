@@ -75,7 +75,7 @@ suppress_warnings = ["myst.header"]
 
 # --- tutorials (sphinx-gallery runs every examples/*.py and keeps its figures) ---------------
 # Tutorials written but not executed yet; the lead flips this when their API lands.
-NOT_EXECUTED_TUTORIALS = ["tut_3_calibrate_A.py"]  # needs collide.calibrate (issue 10)
+NOT_EXECUTED_TUTORIALS = []  # e.g. ["tut_3_calibrate_A.py"] while an API it needs is missing
 sphinx_gallery_conf = {
     "examples_dirs": str(DOCS.parent / "examples"),
     "gallery_dirs": "tutorials",

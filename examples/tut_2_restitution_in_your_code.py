@@ -42,56 +42,42 @@ ax2.set_xlabel("impact speed [m/s]")
 ax2.set_ylabel("e (chute material, R = 5 cm)")
 
 # %%
-# Inside JAX: jit and grad
-# ------------------------
-# The shipped approximant is a table of polynomial coefficients (:func:`collide.fast.table`):
-# log e is a polynomial of degree 12 in a local variable on each of 32 intervals of
-# u = w(b)/w(B), w(b) = √b/(√b + c). Ten lines of ``jax.numpy`` evaluate it, so it can be
-# jitted, vmapped and differentiated inside your own model (here for b ≤ B = 1000).
+# Inside JAX: jit, vmap and grad
+# ------------------------------
+# Given a JAX array or tracer, :func:`collide.restitution` evaluates the same shipped table in
+# ``jax.numpy``, so it can be jitted, vmapped and differentiated inside your own model; the SI
+# functions differentiate in the impact speed, the radii and A.
 import jax
 import jax.numpy as jnp
 
-from collide import fast
-
-piece = fast.table()["pieces"]["e_force"]
-coef = jnp.asarray(np.array(piece["coef"]))  # (M, degree + 1), lowest power first
-M, c, W = piece["M"], piece["c"], piece["W"]
-
-
-def e_jax(b):
-    """e(b), force end, for 0 <= b <= 1000, in JAX."""
-    s = jnp.sqrt(b)
-    u = s / (s + c) * (M / W)
-    k = jnp.clip(jnp.floor(u), 0, M - 1).astype(int)
-    t = 2.0 * (u - k) - 1.0
-    return jnp.exp(jnp.polyval(coef[k][::-1], t))
-
-
-e_jit = jax.jit(jax.vmap(e_jax))
-de_db = jax.jit(jax.vmap(jax.grad(e_jax)))
-print("max |e_jax - collide.restitution|:",
+e_jit = jax.jit(jax.vmap(collide.restitution))
+de_db = jax.jit(jax.vmap(jax.grad(collide.restitution)))
+print("max |e under jit - e from NumPy|:",
       float(jnp.max(jnp.abs(e_jit(jnp.asarray(b)) - e_force))))
 h = 1e-6
 fd = (collide.restitution(b + h) - collide.restitution(b - h)) / (2 * h)
 print("max relative |de/db - finite difference|:",
       float(np.max(np.abs(de_db(jnp.asarray(b)) - fd) / np.abs(fd))))
+print("jax.grad(collide.restitution)(0.1) =", float(jax.grad(collide.restitution)(0.1)))
+de_dv = jax.grad(lambda s: collide.restitution_for(s, chute, 0.05))(1.0)
+de_dA = jax.grad(lambda a: collide.restitution_for(1.0, chute, 0.05, A=a))(chute.A)
+print(f"at 1 m/s: de/dv = {float(de_dv):.5f} s/m, de/dA = {float(de_dA):.4g} 1/s")
 
 # %%
-# The diffrax solver itself is differentiable too: ``collide.ode.solve_scalar()`` returns a
-# jitted function of b, and ``jax.grad(lambda b: solve_scalar()(b)["e"])(0.1)`` gives
-# -0.88427 (finite differences of the approximant: -0.88427). It is not run here: compiling
-# the reverse pass through the event-located solve takes about a minute on a loaded 2-core
-# machine, far more than this page may take.
-#
 # Inside a numba kernel
 # ---------------------
 # The contact laws are generated from :mod:`collide.symbolic` as plain arithmetic
-# (:mod:`collide.contact`), so ``numba.njit`` compiles them as they are; the same table
-# gives e(b) in compiled code, e.g. to assign restitution per contact in your own DEM.
+# (:mod:`collide.contact`), so ``numba.njit`` compiles them as they are. The approximant is a
+# table of polynomial coefficients (:func:`collide.fast.table`): log e is a polynomial of
+# degree 12 in a local variable on each of 32 intervals of u = w(b)/w(B),
+# w(b) = √b/(√b + c), so a few lines give e(b) in compiled code too (here for b ≤ B = 1000),
+# e.g. to assign restitution per contact in your own DEM.
 import numba
 
-from collide import contact
+from collide import contact, fast
 
+piece = fast.table()["pieces"]["e_force"]
+M, c, W = piece["M"], piece["c"], piece["W"]
 damping_b = numba.njit(contact.damping_b)
 hertz_kappa = numba.njit(contact.hertz_kappa)
 coef_np = np.ascontiguousarray(np.array(piece["coef"]))

@@ -4,7 +4,7 @@ Calibrate A from a measurement
 
 The similarity recipe needs two material constants: the elastic constant Y/(ρ(1−ν²)), which
 tables give, and the dissipative constant A of eq. (3), which no table gives: it is measured
-through the coefficient of restitution. ``collide.calibrate.fit_restitution`` fits A to
+through the coefficient of restitution. :func:`collide.calibrate.fit_restitution` fits A to
 measured e(v) with standard errors, a 95 % profile-likelihood interval and an honest misfit
 report. Here: a real, published data set shipped with collide, a croquet ball dropped on a
 clamped wooden mallet face (Gugan 2000; ten points, 0.5–6 m/s).
@@ -13,8 +13,8 @@ clamped wooden mallet face (Gugan 2000; ten points, 0.5–6 m/s).
 # %%
 # The data
 # --------
-# ``collide.calibrate.example_data`` gives the path of a shipped CSV (its source is in
-# its ``#`` header); ``collide.calibrate.read_csv`` returns speeds [m/s], e and the
+# :func:`collide.calibrate.example_data` gives the path of a shipped CSV (its source is in
+# its ``#`` header); :func:`collide.calibrate.read_csv` returns speeds [m/s], e and the
 # uncertainty of e (None: the experimenter gave none).
 import matplotlib.pyplot as plt
 
