@@ -215,6 +215,10 @@ def write_api_pages(app, config=None) -> None:
     for stale in out.glob("*.rst"):
         if stale.name not in wanted:
             stale.unlink()
+    if config is not None:
+        # name the pages explicitly: an incremental build's saved document list does not
+        # hold a module's page yet when the module is new
+        config.autosummary_generate = sorted(f"api/{name}" for name in wanted)
 
 
 def xref_aliases() -> dict[str, str]:
