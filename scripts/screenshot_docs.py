@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     ap.add_argument("--html", type=Path, default=ROOT / "docs" / "_build" / "html")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "_build" / "screenshots")
     ap.add_argument("--page", action="append", help="page to check instead of the default set "
-                    "(path under --html; maths required)")
+                    "(path under --html; any maths on it must be typeset)")
     ap.add_argument("--size", default="1280,1800", help="window size W,H in pixels")
     ap.add_argument("--browser", default=shutil.which("chromium") or "chromium")
     args = ap.parse_args(argv)
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     if not (args.html / "index.html").is_file():
         print(f"screenshot_docs: error: no site in {args.html} (build it first)", file=sys.stderr)
         return 2
-    pages = [(p, True) for p in args.page] if args.page else PAGES
+    pages = [(p, False) for p in args.page] if args.page else PAGES
     args.out.mkdir(parents=True, exist_ok=True)
     server = _serve(args.html)
     base = f"http://127.0.0.1:{server.server_address[1]}/"
