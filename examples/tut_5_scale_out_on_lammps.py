@@ -47,41 +47,42 @@ print("\n".join(ln for ln in export.deck.read_text().splitlines()
 # %%
 # Run it, and the same scene in collide
 # -------------------------------------
-# Debian's ``lammps`` package provides ``lmp``; without it this tutorial says so and stops.
-lmp = find_lmp()
-if lmp is None:
-    print("LAMMPS (lmp) is not installed: apt-get install lammps; skipping the run")
+# Debian's ``lammps`` package provides ``lmp``; without it this tutorial says so and skips
+# the LAMMPS part.
+have_lmp = find_lmp() is not None
+if not have_lmp:
+    print("LAMMPS (lmp) is not installed (apt-get install lammps): skipping the LAMMPS run")
 else:
     lrun = run_lammps(work / "lammps", timeout=600)
     print(f"LAMMPS: {lrun.steps} steps in {lrun.loop_time:.2f} s of loop time")
-    ours = run(scene, T, work / "collide", progress=False)
-    print(f"collide: {ours.state.step} steps in {ours.wall_time:.2f} s")
+ours = run(scene, T, work / "collide", progress=False)
+print(f"collide: {ours.state.step} steps in {ours.wall_time:.2f} s")
 
-    # %%
-    # Read back and compare
-    # ---------------------
-    # Both runs start from the same positions but the flow is chaotic: they agree as
-    # statistics, not trajectories. The noise band is the spread between time windows of
-    # the LAMMPS run (:func:`collide.export.profile_noise`).
+# %%
+# Read back and compare
+# ---------------------
+# Both runs start from the same positions but the flow is chaotic: they agree as
+# statistics, not trajectories. The noise band is the spread between time windows of the
+# LAMMPS run (:func:`collide.export.profile_noise`).
+height, bw = 2.0, 0.01  # [m]: above the highest sphere
+p_c = density_profile_of(ours.frames, t_min=T_AVG, bin_width=bw, height=height)
+fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+if have_lmp:
     frames_l = lammps_frames(work / "lammps")
-    height, bw = 2.0, 0.01  # [m]: above the highest sphere
     p_l = density_profile_of(frames_l, t_min=T_AVG, bin_width=bw, height=height)
-    p_c = density_profile_of(ours.frames, t_min=T_AVG, bin_width=bw, height=height)
     z, mean, noise = profile_noise(frames_l, t_min=T_AVG, windows=4, bin_width=bw,
                                    height=height)
     rms = float(np.sqrt(np.mean((p_l.solid_fraction - p_c.solid_fraction) ** 2)))
     print(f"RMS difference of the solid fraction: {rms:.4f} "
           f"(median noise of one profile {np.median(noise[mean > 0.05]):.4f})")
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     ax.fill_betweenx(z, mean - 2 * noise, mean + 2 * noise, color="C1", alpha=0.3,
                      label="LAMMPS ± 2σ (time windows)")
     ax.plot(p_l.solid_fraction, p_l.height, "C1-", label="LAMMPS")
-    ax.plot(p_c.solid_fraction, p_c.height, "k--", label="collide DEM")
-    ax.set_xlabel("solid fraction φ")
-    ax.set_ylabel("height above the base [m]")
-    ax.set_title(f"100-sphere chute, profile over {T_AVG:g}–{T:g} s")
-    ax.legend()
+ax.plot(p_c.solid_fraction, p_c.height, "k--", label="collide DEM")
+ax.set_xlabel("solid fraction φ")
+ax.set_ylabel("height above the base [m]")
+ax.set_title(f"100-sphere chute, profile over {T_AVG:g}–{T:g} s")
+ax.legend()
 
 # %%
 # The export and both runs were written to a temporary folder:
