@@ -191,3 +191,19 @@ def test_characteristic_scales_are_the_elastic_compression_and_its_time():
         assert contact.tau0(m_eff, kappa, g) == pytest.approx(x_max / g, rel=1e-14)
         assert contact.hertz_energy(x_max, kappa) == pytest.approx(0.5 * m_eff * g**2,
                                                                    rel=1e-13)
+
+
+def test_batched_solver_agrees_with_the_reference():
+    """ode.solve_batch (the vmapped solver the benchmarks time) gives the reference e and
+    tau_c, element by element."""
+    import jax.numpy as jnp
+
+    from collide import ode
+
+    bs = [0.5, 2.0]
+    out = ode.solve_batch("force")(jnp.asarray(bs))
+    assert np.shape(out["e"]) == (2,)
+    for k, b in enumerate(bs):
+        ref = reference(b, geometric=False)
+        assert float(out["e"][k]) == pytest.approx(float(ref.e_force), rel=1e-10)
+        assert float(out["duration"][k]) == pytest.approx(float(ref.duration_force), rel=1e-9)
