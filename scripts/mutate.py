@@ -132,7 +132,10 @@ EQUIVALENT = {
     "m5c2b28": "dt > tau_c/20 vs dt >= tau_c/20: differs only at exact equality",
     "me1f9c3": "the clamp of the sphere's column only acts when x/cx rounds up to ncx; the "
                "searched columns (ncx-1, 0, 1) still hold every partner within the cut",
-    "md68844": "b == B exactly: the tail and the last piece agree there to 1e-12",
+    "md68844": "b == B exactly: the tail and the last piece agree there to 4e-15 (force) "
+               "and 1.1e-14 (geometric), relative",
+    "mb6547d": "a[-1] -> a[-2] on the one saved row of SaveAt(t1=True): JAX clamps the "
+               "index to the same row",
     "me0cb95": "unreachable: the fallback step of timestep_for runs only when collide.dem "
                "cannot be imported",
 }
