@@ -246,17 +246,19 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         dt = check.positive("dt", check.number("dt", dt))
     auto = dt is None and scene.dt is None
     dt = resolve_timestep(scene, dt, force=force)
+    accepted = (dt,)  # steps a checkpoint may have been made with
     if auto:  # the largest step <= the suggestion that divides the output interval
         dt = scene.output_interval / math.ceil(scene.output_interval / dt * (1 - 1e-12))
+        accepted = (dt, accepted[0])  # 0.1.0 ran at the suggestion itself
     _grid(scene, duration, dt)  # refuse a run that cannot end before touching the folder
     folder = None if out is None else ResultsFolder(out)
     if folder is None:
-        return _run(scene, duration, dt, None, resume, progress, steady_window)
+        return _run(scene, duration, dt, None, resume, progress, steady_window, accepted)
     with folder.lock():
-        return _run(scene, duration, dt, folder, resume, progress, steady_window)
+        return _run(scene, duration, dt, folder, resume, progress, steady_window, accepted)
 
 
-def _run(scene, duration, dt, folder, resume, progress, steady_window):
+def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted):
     arrays = Arrays.of(scene)
     masses = contact.sphere_mass(scene.material.rho, scene.radii)
     bin_width = 0.2 * float(np.mean(scene.radii))
@@ -269,7 +271,7 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window):
             raise ResultsFolderError(f"out = {str(folder.path)!r} is invalid: it holds a "
                                      "checkpoint (pass resume=True or use a new folder)")
         ck = folder.resume(fingerprint)
-        if not np.isclose(ck.meta["dt"], dt, rtol=1e-12, atol=0):
+        if not any(np.isclose(ck.meta["dt"], a, rtol=1e-12, atol=0) for a in accepted):
             raise InputError(f"dt = {dt!r} is invalid: the checkpoint in {ck.path} was made "
                              f"with dt = {ck.meta['dt']!r} (must match to resume)")
         dt, state, series = ck.meta["dt"], ck.state, [tuple(r) for r in ck.series]

@@ -187,8 +187,7 @@ def test_a_deleted_series_does_not_resume_with_a_short_history(folder, whole):
     assert res.series["t"].size == whole.series["t"].size == 7
 
 
-def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
-    """The format before issue 9: state fields under their own names, no series, no checksum."""
+def _to_0_1_0(folder):
     with np.load(folder / "checkpoint.npz") as f:
         data = {k: f[k] for k in f.files}
     new = json.loads(str(data["meta"]))
@@ -198,7 +197,26 @@ def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
     np.savez(folder / "checkpoint.npz", meta=json.dumps(meta), scene=new["scene"], **old)
     (folder / "checkpoint.prev.npz").unlink()
     np.savez(folder / "series.npz", **load_series(folder))  # no checksum either
+
+
+def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
+    """The format before issue 9: state fields under their own names, no series, no checksum."""
+    _to_0_1_0(folder)
     assert_resumes_identically(folder, whole)
+
+
+def test_a_0_1_0_folder_made_at_the_old_default_step_resumes(tmp_path):
+    """0.1.0 ran at suggest_timestep itself; a resume without dt accepts that step."""
+    from collide.dem import suggest_timestep
+
+    dt = suggest_timestep(SCENE)
+    out = tmp_path / "old"
+    run(SCENE, PARTIAL, out=out, dt=dt, progress=False)
+    _to_0_1_0(out)
+    res = run(SCENE, out=out, progress=False)
+    ref = run(SCENE, dt=dt, progress=False)
+    assert res.dt == dt and res.resumed_from == pytest.approx(PARTIAL, rel=1e-3)
+    np.testing.assert_array_equal(res.state.positions, ref.state.positions)
 
 
 def test_resume_keeps_two_checkpoints(folder):
