@@ -107,7 +107,11 @@ def _check_b_jax(b):
 
 
 def _check_b(b):
+    if isinstance(b, (bool, np.bool_)) or np.asarray(b).dtype == bool:
+        raise InputError(f"b = {b!r} is invalid: must be a real number >= 0 (not a bool)")
     arr = np.asarray(b)
+    if np.iscomplexobj(arr):
+        raise InputError(f"b = {b!r} is invalid: must be a real number >= 0")
     if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
         check.finite("b", b)  # raises with the clear message
     return check.nonnegative("b", np.asarray(b, dtype=np.float64))
@@ -232,14 +236,35 @@ def _evaluate_jax(b, end, method, field, fast_name):
     return getattr(fast, f"{fast_name}_jax")(bb, end)
 
 
-def _material(m):
-    if m is None or isinstance(m, Material):
+def _material(m, name="material_1"):
+    if isinstance(m, Material):
         return m
-    return material(m)
+    if not isinstance(m, str):
+        raise InputError(f"{name} = {m!r} is invalid: must be a Material or a material name "
+                         "(see collide.materials.MATERIALS)")
+    try:
+        return material(m)
+    except InputError:
+        raise
+    except ValueError as exc:  # materials' own message (it names the closest ones)
+        raise InputError(str(exc)) from None
 
 
 def _pair(material_1, radius_1, material_2, radius_2, A):
-    p = pair(_material(material_1), radius_1, _material(material_2), radius_2, A=A)
+    m2 = None if material_2 is None else _material(material_2, "material_2")
+    try:
+        p = pair(_material(material_1), radius_1, m2, radius_2, A=A)
+        bad = not (np.isfinite(p.kappa) and np.isfinite(p.m_eff) and p.kappa > 0
+                   and p.m_eff > 0)
+    except (OverflowError, ZeroDivisionError):
+        bad = True
+    if bad:  # an overflow in R^3 or R^(1/2), reported against the radius that caused it
+        radii = [("radius_1", radius_1)] + ([] if radius_2 is None or np.isposinf(radius_2)
+                                             else [("radius_2", radius_2)])
+        name, value = max(radii, key=lambda r: abs(np.log10(float(r[1]))))
+        raise InputError(f"{name} = {value!r} is invalid: the pair's mass and stiffness "
+                         "overflow: must give a finite mass and stiffness (about "
+                         "1e-100 .. 1e100 m)")
     if p.A is None:
         raise ValueError(f"A = None is invalid: the dissipative constant of "
                          f"{_material(material_1).name!r} is unknown; pass A= [s] >= 0 (CLI: --A)")
@@ -250,7 +275,7 @@ def _pair_jax(material_1, radius_1, material_2, radius_2, A):
     """(kappa, m_eff, A) as jax values: radii and A may be traced (the materials' numbers
     are concrete); ``radius_2 = inf`` (concrete) is a wall."""
     m1 = _material(material_1)
-    m2 = m1 if material_2 is None else _material(material_2)
+    m2 = m1 if material_2 is None else _material(material_2, "material_2")
     if A is None:
         p = _pair(m1, 1.0, m2, None if radius_2 is None else 1.0, None)  # checks A
         A = p.A

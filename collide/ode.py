@@ -98,9 +98,15 @@ _dforce = sp.lambdify(_ARGS + (_Fs,), sp.diff(symbolic.regularised_force_expr, s
 
 
 def force_scale(b):
-    """S(b) = (1 + b)^(7/3): the state F S is O(1) near the force end for every b, so
-    that the step control's atol never limits F (near the end F ~ b^(-7/3))."""
+    """S(b) = (1 + b)^(7/3): the state F S is O(1) near the force end of large b, so
+    that the step control's atol never limits F there (F ~ b^(-7/3))."""
     return (1.0 + b) ** (7.0 / 3.0)
+
+
+#: above this b the force end is located on the carried F; below, on F computed from
+#: (y, v), which has no cancellation there (b v is small) and whose root satisfies
+#: x_end = (4/5) b e to rounding, while the carried F spans 5 y^2/(4 b) ~ 1/b at small b
+_CARRIED_F_ABOVE = 1.0
 
 
 def _vector_field(t, y, args):
@@ -130,7 +136,8 @@ def _cond_force(t, y, args, **kwargs):
     b, scale = args
     yy, fs = y[0], y[4]
     past = jnp.where(yy < 0, 2.0, 0.0) * _force_over_y(yy, 0.0 * yy, 0.0)  # (5/4) y^2
-    return fs - scale * past
+    f = jnp.where(b > _CARRIED_F_ABOVE, fs, scale * _force_over_y(yy, y[1], b))
+    return f - scale * past
 
 
 def _cond_contact(t, y, args, **kwargs):
@@ -267,7 +274,7 @@ def solve_checked(b, end="force", **kwargs):
         flat = np.asarray(b, dtype=np.float64).reshape(-1)
         i = int(np.argmin(ok))
         message = failure_message(np.asarray(out["result"]).reshape(-1)[i])
-        raise SolverError(f"the collision at b = {flat[i]!r} ({end} end) did not reach its "
+        raise SolverError(f"the collision at b = {float(flat[i])!r} ({end} end) did not reach its "
                           f"end event: diffrax: {message}")
     return out
 

@@ -255,7 +255,8 @@ def test_cli_ode_geometric_text(capsys):
     assert main(["restitution", "--b", "0.5", "--end", "geometric", "--method", "ode"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert "geometric" in out[0]
-    assert abs(float(out[-1].split()[1]) - restitution(0.5, end="geometric")) < 1e-12
+    # the ODE's documented error (collide.ode: 4.1e-12 at the geometric end)
+    assert abs(float(out[-1].split()[1]) - restitution(0.5, end="geometric")) < 5e-12
 
 
 def test_cli_speed_json(capsys):
@@ -273,3 +274,79 @@ def test_cli_bad_input(argv, capsys):
     assert main(["restitution", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("collide: error:")
+
+
+# --- contract: conflicting flags, overflow, failure flags ----------------------------
+@pytest.mark.parametrize("argv,name", [
+    (["--b", "0.1", "--speed", "1", "--radius", "0.05"], "radius"),
+    (["--b", "0.1", "--speed", "1"], "speed"),
+    (["--b", "0.1", "--A", "1e-5"], "A"),
+    (["--material", "chute", "--radius", "1e300", "--speed", "1"], "radius_1"),
+    (["--material", "chute", "--radius", "1e-300", "--speed", "1"], "radius_1"),
+    (["--material", "chute", "--radius", "0.05", "--radius2", "1e-300", "--speed", "1"],
+     "radius_2"),
+    (["--material", "chute", "--speed", "1"], "radius"),
+])
+def test_cli_refuses_with_one_line(argv, name, capsys):
+    assert main(["restitution", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{name} = " in err[0] and "Traceback" not in err[0]
+
+
+def test_cli_large_b(capsys):
+    # issue 9: --b 1e4 printed tau_c = 1.059 (the ODE's ignored failure); 1e6 with
+    # --method ode raised a RuntimeError. Both against the reference.
+    from collide.reference import reference
+
+    assert main(["restitution", "--b", "1e4", "1e6", "--method", "ode", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    for r in rows:
+        ref = reference(r["b"], digits=30, geometric=False)
+        assert abs(r["duration"] / float(ref.duration_force) - 1) < 1e-10
+        assert abs(r["e"] / float(ref.e_force) - 1) < 1e-10
+
+
+def test_failed_solve_raises_solver_error(monkeypatch):
+    # a solve that cannot reach its end (max_steps too small) raises, never a number
+    from collide import ode
+    from collide.errors import SolverError
+
+    fn = ode.tolerance_solver("force", max_steps=4)
+    out = fn(np.array([0.5, 1.0]), 1e-12, 1e-12)
+    assert not np.asarray(out["ok"]).any()
+    assert "maximum number of" in ode.failure_message(np.asarray(out["result"])[0])
+    # and through the public path: an interval too short for the end event
+    monkeypatch.setattr(ode, "_SIGMA_MAX_FORCE", 0.5)
+    ode._compiled.cache_clear()
+    try:
+        with pytest.raises(SolverError, match="b = 0.5 .*without the end event"):
+            ode.solve_checked(np.array([0.5]), "force")
+        with pytest.raises(SolverError):
+            collision(0.5)
+    finally:
+        ode._compiled.cache_clear()
+
+
+def test_loose_tolerances_give_loose_answers():
+    # issue 10: Tsit5/Dopri8 at rtol >= 1e-9 failed on the force end for part of
+    # b in [1e-8, 1e3] (Dopri8 at 1e-7: b = 10; 1e-6: b = 316); now every tolerance
+    # answers, with an error of its order (tolerances traced: one compilation)
+    from collide import fast, ode
+
+    b = np.concatenate([np.geomspace(1e-8, 1e3, 12), [10.0, 316.22776601683796]])
+    fn = ode.tolerance_solver("force", "Dopri8")
+    for rtol in (1e-3, 1e-6, 1e-7, 1e-9):
+        out = {k: np.asarray(v) for k, v in fn(b, rtol, rtol).items()}
+        assert out["ok"].all()
+        assert np.abs(out["e"] / fast.restitution(b) - 1).max() < 1e3 * rtol
+        assert np.abs(out["duration"] / fast.duration(b) - 1).max() < 1e3 * rtol
+
+
+@pytest.mark.parametrize("bad", [True, None, "x", object(), 1j])
+def test_wrong_types_are_input_errors(bad):
+    from collide.errors import InputError
+
+    with pytest.raises(InputError, match="b = "):
+        restitution(bad)
+    with pytest.raises(InputError, match="material_1 = |material = "):
+        restitution_for(1.0, bad, 0.05)

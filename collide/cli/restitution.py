@@ -25,12 +25,23 @@ def register(sub):
     p.set_defaults(func=run)
 
 
+#: flags that describe an SI impact: meaningless with --b
+_SI_FLAGS = ("radius", "material2", "radius2", "A", "speed")
+
+
 def run(args):
     import numpy as np
 
     from .. import collision as col
+    from ..errors import InputError
 
     if args.b is not None:
+        given = [f for f in _SI_FLAGS if getattr(args, f) is not None]
+        if given:
+            flag = given[0]
+            raise InputError(f"{flag} = {getattr(args, flag)!r} is invalid: --{flag} conflicts "
+                             "with --b (it describes an SI impact: use --material with "
+                             "--radius and --speed instead of --b)")
         b = np.asarray(args.b, dtype=np.float64)
         if args.method == "ode":
             res = col.collision(b, end=args.end)
@@ -42,9 +53,9 @@ def run(args):
                 for bi, ei, ti in zip(b, e, tau)]
     else:
         if args.radius is None:
-            raise ValueError("radius = None is invalid: --material needs --radius [m] > 0")
+            raise InputError("radius = None is invalid: --material needs --radius [m] > 0")
         if args.speed is None:
-            raise ValueError("speed = None is invalid: --material needs --speed [m/s] > 0")
+            raise InputError("speed = None is invalid: --material needs --speed [m/s] > 0")
         out = col.collision_for(np.asarray(args.speed, dtype=np.float64), args.material,
                                 args.radius, args.material2, args.radius2, A=args.A,
                                 end=args.end, method=args.method)
@@ -60,7 +71,7 @@ def run(args):
     print(head + ("          duration [s]" if args.b is None else ""))
     for r in rows:
         line = (f"{r['speed']:<12.4g} " if "speed" in r else "") \
-            + f"{r['b']:<13.6g} {r['e']:.15f}  {r['duration']:.12g}"
+            + f"{r['b']:<13.6g} {r['e']:<18.15g} {r['duration']:.12g}"
         if "duration_s" in r:
             line += f"  {r['duration_s']:.6g}"
         print(line)
