@@ -57,7 +57,8 @@ from .materials import Material, material, pair
 from .scaling import naive_scale, scale
 
 __all__ = ["restitution", "duration", "collision", "CollisionResult", "damping_parameter",
-           "restitution_for", "restitution_si", "damping_si", "restitution_vs_alpha", "collision_for", "pade_restitution",
+           "restitution_for", "restitution_si", "damping_si", "restitution_vs_alpha",
+           "collision_for", "pade_restitution",
            "ramirez_series", "pade_variable", "END_CRITERIA", "METHODS", "RAMIREZ_C1",
            "RAMIREZ_C2"]
 

@@ -189,3 +189,16 @@ def test_issue_examples():
     out = col.collision_for(1.0, "chute", 1e-6)
     want = float(reference(float(out["b"]), digits=30, geometric=False).duration_force)
     assert abs(out["duration"] / want - 1) < 1e-10
+
+
+def test_ode_method_is_differentiable():
+    # method="ode": jax.grad through the diffrax solve (custom JVP from a forward-mode
+    # solve, the event differentiated implicitly) against the fast path's derivative
+    # (itself within 1e-12 of the reference); the ODE's own error at rtol = 1e-12 is
+    # measured <= 6e-10 relative for de/db and dtau_c/db
+    b = jnp.array([0.1, 30.0])
+    got = jax.vmap(jax.grad(lambda x: col.restitution(x, method="ode")))(b)
+    want = jax.vmap(jax.grad(col.restitution))(b)
+    assert np.abs(np.asarray(got) / np.asarray(want) - 1).max() < 1e-8
+    e = jax.jit(lambda x: col.restitution(x, method="ode"))(b)
+    assert np.abs(np.asarray(e) / col.restitution(np.asarray(b)) - 1).max() < 1e-11
