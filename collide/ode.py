@@ -32,9 +32,19 @@ e^2 > 1/2, e comes from the energy balance e^2 = 1 - 2 b D - x_end^{5/2} with th
 dissipation D integrated alongside, so that 1 - e keeps its relative accuracy as
 b -> 0; elsewhere e = -v.
 
+The force end is located on the force F = b v + (5/4) y^2 carried as a fifth state
+(scaled to O(1) near the end) for b > 1: computed from (y, v) it loses b |dv| to
+cancellation, and near the end of a large-b collision F is only O(b^(-7/3)), so the old
+event was off by 4e-8 (b >= 30) to 3e-5 (b = 1e3) in tau_c. The root find stops on the
+width of its bracket alone, so that every tolerance gives an answer of its order.
+
 Defaults: Tsit5, rtol = atol = 1e-12: max |e - e_ref| = 1.2e-12 (force) and 4.1e-12
-(geometric) over b in [1e-8, 100] (``tests/test_collision.py``). Tested for b <= 1e3;
-beyond, use the fast evaluator (:mod:`collide.fast`), whose large-b tails are built in.
+(geometric) over b in [1e-8, 100] (``tests/test_collision.py``); at the force end e and
+tau_c are right to 3e-13 (relative) for b up to 1e8. The geometric end of large b is
+stiff for an explicit solver (4e4 steps at b = 300); the fast evaluator
+(:mod:`collide.fast`) has its tails built in. A solve that misses its end raises
+:class:`~collide.errors.SolverError` (:func:`solve_checked`) with diffrax's message;
+:func:`differentiable` gives jit/vmap/grad-able functions of b.
 
 References
 ----------
