@@ -108,9 +108,13 @@ def _check_b_jax(b):
 
 
 def _check_b(b):
-    if isinstance(b, (bool, np.bool_)) or np.asarray(b).dtype == bool:
+    try:
+        arr = np.asarray(b)
+    except (TypeError, ValueError):  # ragged nested lists and the like
+        raise InputError(f"b = {b!r} is invalid: must be a real number or an array of "
+                         "them, >= 0") from None
+    if isinstance(b, (bool, np.bool_)) or arr.dtype == bool:
         raise InputError(f"b = {b!r} is invalid: must be a real number >= 0 (not a bool)")
-    arr = np.asarray(b)
     if np.iscomplexobj(arr):
         raise InputError(f"b = {b!r} is invalid: must be a real number >= 0")
     if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
@@ -433,7 +437,7 @@ def damping_parameter(impact_speed, material_1, radius_1, material_2=None, radiu
 
         kappa, m_eff, AA = _pair_jax(material_1, radius_1, material_2, radius_2, A)
         return jnp.asarray(gen.damping_b(AA, kappa, m_eff, _speed_jax(impact_speed)))
-    g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
+    g = np.asarray(check.positive("impact_speed", impact_speed), dtype=np.float64)
     p = _pair(material_1, radius_1, material_2, radius_2, A)
     b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
     _finite_b(b, impact_speed, radius_1)
@@ -467,7 +471,7 @@ def collision_for(impact_speed, material_1, radius_1, material_2=None, radius_2=
         e, tau_c = restitution(b, end=end, method=method), duration(b, end=end, method=method)
         return {"speed": g, "b": b, "e": e, "duration": tau_c,
                 "duration_s": tau_c * gen.tau0(m_eff, kappa, g)}
-    g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
+    g = np.asarray(check.positive("impact_speed", impact_speed), dtype=np.float64)
     p = _pair(material_1, radius_1, material_2, radius_2, A)
     b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
     _finite_b(b, impact_speed, radius_1)
