@@ -57,7 +57,8 @@ from .materials import Material, material, pair
 from .scaling import naive_scale, scale
 
 __all__ = ["restitution", "duration", "collision", "CollisionResult", "damping_parameter",
-           "restitution_for", "restitution_si", "damping_si", "restitution_vs_alpha", "collision_for", "pade_restitution",
+           "restitution_for", "restitution_si", "damping_si", "restitution_vs_alpha",
+           "collision_for", "pade_restitution",
            "ramirez_series", "pade_variable", "END_CRITERIA", "METHODS", "RAMIREZ_C1",
            "RAMIREZ_C2"]
 
@@ -107,7 +108,15 @@ def _check_b_jax(b):
 
 
 def _check_b(b):
-    arr = np.asarray(b)
+    try:
+        arr = np.asarray(b)
+    except (TypeError, ValueError):  # ragged nested lists and the like
+        raise InputError(f"b = {b!r} is invalid: must be a real number or an array of "
+                         "them, >= 0") from None
+    if isinstance(b, (bool, np.bool_)) or arr.dtype == bool:
+        raise InputError(f"b = {b!r} is invalid: must be a real number >= 0 (not a bool)")
+    if np.iscomplexobj(arr):
+        raise InputError(f"b = {b!r} is invalid: must be a real number >= 0")
     if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
         check.finite("b", b)  # raises with the clear message
     return check.nonnegative("b", np.asarray(b, dtype=np.float64))
@@ -232,14 +241,35 @@ def _evaluate_jax(b, end, method, field, fast_name):
     return getattr(fast, f"{fast_name}_jax")(bb, end)
 
 
-def _material(m):
-    if m is None or isinstance(m, Material):
+def _material(m, name="material_1"):
+    if isinstance(m, Material):
         return m
-    return material(m)
+    if not isinstance(m, str):
+        raise InputError(f"{name} = {m!r} is invalid: must be a Material or a material name "
+                         "(see collide.materials.MATERIALS)")
+    try:
+        return material(m)
+    except InputError:
+        raise
+    except ValueError as exc:  # materials' own message (it names the closest ones)
+        raise InputError(str(exc)) from None
 
 
 def _pair(material_1, radius_1, material_2, radius_2, A):
-    p = pair(_material(material_1), radius_1, _material(material_2), radius_2, A=A)
+    m2 = None if material_2 is None else _material(material_2, "material_2")
+    try:
+        p = pair(_material(material_1), radius_1, m2, radius_2, A=A)
+        bad = not (np.isfinite(p.kappa) and np.isfinite(p.m_eff) and p.kappa > 0
+                   and p.m_eff > 0)
+    except (OverflowError, ZeroDivisionError):
+        bad = True
+    if bad:  # an overflow in R^3 or R^(1/2), reported against the radius that caused it
+        radii = [("radius_1", radius_1)] + ([] if radius_2 is None or np.isposinf(radius_2)
+                                             else [("radius_2", radius_2)])
+        name, value = max(radii, key=lambda r: abs(np.log10(float(r[1]))))
+        raise InputError(f"{name} = {value!r} is invalid: the pair's mass and stiffness "
+                         "overflow: must give a finite mass and stiffness (about "
+                         "1e-100 .. 1e100 m)")
     if p.A is None:
         raise ValueError(f"A = None is invalid: the dissipative constant of "
                          f"{_material(material_1).name!r} is unknown; pass A= [s] >= 0 (CLI: --A)")
@@ -250,7 +280,7 @@ def _pair_jax(material_1, radius_1, material_2, radius_2, A):
     """(kappa, m_eff, A) as jax values: radii and A may be traced (the materials' numbers
     are concrete); ``radius_2 = inf`` (concrete) is a wall."""
     m1 = _material(material_1)
-    m2 = m1 if material_2 is None else _material(material_2)
+    m2 = m1 if material_2 is None else _material(material_2, "material_2")
     if A is None:
         p = _pair(m1, 1.0, m2, None if radius_2 is None else 1.0, None)  # checks A
         A = p.A
@@ -409,7 +439,7 @@ def damping_parameter(impact_speed, material_1, radius_1, material_2=None, radiu
 
         kappa, m_eff, AA = _pair_jax(material_1, radius_1, material_2, radius_2, A)
         return jnp.asarray(gen.damping_b(AA, kappa, m_eff, _speed_jax(impact_speed)))
-    g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
+    g = np.asarray(check.positive("impact_speed", impact_speed), dtype=np.float64)
     p = _pair(material_1, radius_1, material_2, radius_2, A)
     b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
     _finite_b(b, impact_speed, radius_1)
@@ -443,7 +473,7 @@ def collision_for(impact_speed, material_1, radius_1, material_2=None, radius_2=
         e, tau_c = restitution(b, end=end, method=method), duration(b, end=end, method=method)
         return {"speed": g, "b": b, "e": e, "duration": tau_c,
                 "duration_s": tau_c * gen.tau0(m_eff, kappa, g)}
-    g = check.positive("impact_speed", np.asarray(impact_speed, dtype=np.float64))
+    g = np.asarray(check.positive("impact_speed", impact_speed), dtype=np.float64)
     p = _pair(material_1, radius_1, material_2, radius_2, A)
     b = gen.damping_b(p.A, p.kappa, p.m_eff, g)
     _finite_b(b, impact_speed, radius_1)

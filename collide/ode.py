@@ -32,9 +32,19 @@ e^2 > 1/2, e comes from the energy balance e^2 = 1 - 2 b D - x_end^{5/2} with th
 dissipation D integrated alongside, so that 1 - e keeps its relative accuracy as
 b -> 0; elsewhere e = -v.
 
+The force end is located on the force F = b v + (5/4) y^2 carried as a fifth state
+(scaled to O(1) near the end) for b > 1: computed from (y, v) it loses b |dv| to
+cancellation, and near the end of a large-b collision F is only O(b^(-7/3)), so the old
+event was off by 4e-8 (b >= 30) to 3e-5 (b = 1e3) in tau_c. The root find stops on the
+width of its bracket alone, so that every tolerance gives an answer of its order.
+
 Defaults: Tsit5, rtol = atol = 1e-12: max |e - e_ref| = 1.2e-12 (force) and 4.1e-12
-(geometric) over b in [1e-8, 100] (``tests/test_collision.py``). Tested for b <= 1e3;
-beyond, use the fast evaluator (:mod:`collide.fast`), whose large-b tails are built in.
+(geometric) over b in [1e-8, 100] (``tests/test_collision.py``); at the force end e and
+tau_c are right to 3e-13 (relative) for b up to 1e8. The geometric end of large b is
+stiff for an explicit solver (4e4 steps at b = 300); the fast evaluator
+(:mod:`collide.fast`) has its tails built in. A solve that misses its end raises
+:class:`~collide.errors.SolverError` (:func:`solve_checked`) with diffrax's message;
+:func:`differentiable` gives jit/vmap/grad-able functions of b.
 
 References
 ----------
@@ -98,9 +108,15 @@ _dforce = sp.lambdify(_ARGS + (_Fs,), sp.diff(symbolic.regularised_force_expr, s
 
 
 def force_scale(b):
-    """S(b) = (1 + b)^(7/3): the state F S is O(1) near the force end for every b, so
-    that the step control's atol never limits F (near the end F ~ b^(-7/3))."""
+    """S(b) = (1 + b)^(7/3): the state F S is O(1) near the force end of large b, so
+    that the step control's atol never limits F there (F ~ b^(-7/3))."""
     return (1.0 + b) ** (7.0 / 3.0)
+
+
+#: above this b the force end is located on the carried F; below, on F computed from
+#: (y, v), which has no cancellation there (b v is small) and whose root satisfies
+#: x_end = (4/5) b e to rounding, while the carried F spans 5 y^2/(4 b) ~ 1/b at small b
+_CARRIED_F_ABOVE = 1.0
 
 
 def _vector_field(t, y, args):
@@ -130,7 +146,8 @@ def _cond_force(t, y, args, **kwargs):
     b, scale = args
     yy, fs = y[0], y[4]
     past = jnp.where(yy < 0, 2.0, 0.0) * _force_over_y(yy, 0.0 * yy, 0.0)  # (5/4) y^2
-    return fs - scale * past
+    f = jnp.where(b > _CARRIED_F_ABOVE, fs, scale * _force_over_y(yy, y[1], b))
+    return f - scale * past
 
 
 def _cond_contact(t, y, args, **kwargs):
@@ -267,7 +284,7 @@ def solve_checked(b, end="force", **kwargs):
         flat = np.asarray(b, dtype=np.float64).reshape(-1)
         i = int(np.argmin(ok))
         message = failure_message(np.asarray(out["result"]).reshape(-1)[i])
-        raise SolverError(f"the collision at b = {flat[i]!r} ({end} end) did not reach its "
+        raise SolverError(f"the collision at b = {float(flat[i])!r} ({end} end) did not reach its "
                           f"end event: diffrax: {message}")
     return out
 
