@@ -169,7 +169,8 @@ def test_scaling_validation_quick(out):
     worst = max(abs(g[k]["observables"][q]["paired"]["z"]) for k in g if k.startswith("correct")
                 for q in ("h95", "bulk_solid_fraction"))
     assert worst < 0.2 * n16["h95"]["paired"]["z"]
-    assert (out / "scaling_validation_quick.md").read_text().count("| correct α") == 4
+    # four correct alphas in the paired and in the unpaired table
+    assert (out / "scaling_validation_quick.md").read_text().count("| correct α") == 8
     # a rerun reads every run back
     recs = E.run_all(sv.specs("quick"), "quick", out, 1, log=lambda *_: None)
     assert all(r["read_back"] for r in recs.values())
