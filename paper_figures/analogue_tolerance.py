@@ -39,10 +39,16 @@ IMPACT_SPEED = 1.0  #: original's units [m/s] for e(b) (scaled by sqrt(alpha))
 P_DISTINGUISHABLE = 0.01
 
 
+def points(size: str) -> list[tuple]:
+    """(f_E, f_A) of the mismatch runs; ``quick`` (the CI test) keeps 0.5, 1 and 2."""
+    fs = (0.5, 1.0, 2.0) if size == "quick" else FACTORS
+    return [(f, 1.0) for f in fs] + [(1.0, f) for f in fs if f != 1.0] + list(COMBOS)
+
+
 def specs(size: str, tol_bases=TOL_BASES) -> list[E.Spec]:
     bases = E.SIZES[size]["bases"]
     out = [E.Spec(base=b) for b in bases] + [E.Spec(base=b, replica=1) for b in bases]
-    pts = [(f, 1.0) for f in FACTORS] + [(1.0, f) for f in FACTORS if f != 1.0] + list(COMBOS)
+    pts = points(size)
     for b in tol_bases:
         out += [E.Spec("correct", ALPHA, b, elastic_factor=fe, A_factor=fa) for fe, fa in pts]
     return out

@@ -181,7 +181,7 @@ def test_analogue_tolerance_quick(out):
 
     s = at.main(out_dir=out, quick=True, jobs=1, tol_bases=(0,))
     pts = {(p["elastic_factor"], p["A_factor"]): p for p in s["points"]}
-    assert len(pts) == 2 * len(at.FACTORS) - 1 + len(at.COMBOS)
+    assert set(pts) == set(at.points("quick")) and len(pts) == 7
     for (fe, fa), p in pts.items():
         assert p["b_ratio"] == pytest.approx(b_ratio(fe, fa), rel=1e-9)
     assert pts[(1.0, 2.0)]["e"] < pts[(1.0, 1.0)]["e"] < pts[(1.0, 0.5)]["e"]
