@@ -169,7 +169,8 @@ def test_scaling_validation_quick(out):
     worst = max(abs(g[k]["observables"][q]["paired"]["z"]) for k in g if k.startswith("correct")
                 for q in ("h95", "bulk_solid_fraction"))
     assert worst < 0.2 * n16["h95"]["paired"]["z"]
-    assert (out / "scaling_validation_quick.md").read_text().count("| correct α") == 4
+    # four correct alphas in the paired and in the unpaired table
+    assert (out / "scaling_validation_quick.md").read_text().count("| correct α") == 8
     # a rerun reads every run back
     recs = E.run_all(sv.specs("quick"), "quick", out, 1, log=lambda *_: None)
     assert all(r["read_back"] for r in recs.values())
@@ -180,7 +181,7 @@ def test_analogue_tolerance_quick(out):
 
     s = at.main(out_dir=out, quick=True, jobs=1, tol_bases=(0,))
     pts = {(p["elastic_factor"], p["A_factor"]): p for p in s["points"]}
-    assert len(pts) == 2 * len(at.FACTORS) - 1 + len(at.COMBOS)
+    assert set(pts) == set(at.points("quick")) and len(pts) == 7
     for (fe, fa), p in pts.items():
         assert p["b_ratio"] == pytest.approx(b_ratio(fe, fa), rel=1e-9)
     assert pts[(1.0, 2.0)]["e"] < pts[(1.0, 1.0)]["e"] < pts[(1.0, 0.5)]["e"]
