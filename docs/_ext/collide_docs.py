@@ -352,9 +352,9 @@ class CommandLine(SphinxDirective):
         from collide import cli
         from collide.errors import EXIT_CODES
 
-        os.environ["COLUMNS"] = "92"
+        os.environ["COLUMNS"] = "70"
         parser = cli.build_parser()
-        rst = ["``collide``", "^^^^^^^^^^^", "", "::", ""]
+        rst = ["``collide``", "^^^^^^^^^^^", "", ".. code-block:: text", ""]
         rst += ["   " + ln for ln in parser.format_help().splitlines()] + [""]
         subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
 
@@ -368,7 +368,7 @@ class CommandLine(SphinxDirective):
 
         for action in subs:
             for title, sub in walk("collide", action):
-                rst += [title, "^" * len(title), "", "::", ""]
+                rst += [title, "^" * len(title), "", ".. code-block:: text", ""]
                 rst += ["   " + ln for ln in sub.format_help().splitlines()] + [""]
         rst += ["Exit codes", "^^^^^^^^^^", "", ".. list-table::", "   :header-rows: 1", "",
                 "   * - error", "     - exit code"]
