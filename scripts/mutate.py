@@ -36,6 +36,7 @@ import hashlib
 import json
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -134,6 +135,8 @@ EQUIVALENT = {
                "searched columns (ncx-1, 0, 1) still hold every partner within the cut",
     "md68844": "b == B exactly: the tail and the last piece agree there to 4e-15 (force) "
                "and 1.1e-14 (geometric), relative",
+    "m07d1b0": "the initial bad_i (-1 -> -2) is never reported: every failure status sets "
+               "the pair or sphere it names",
     "mb6547d": "a[-1] -> a[-2] on the one saved row of SaveAt(t1=True): JAX clamps the "
                "index to the same row",
     "me0cb95": "unreachable: the fallback step of timestep_for runs only when collide.dem "
@@ -330,7 +333,7 @@ def _pytest(base, cache, tests, timeout, deselect=()):
     tail = (p.stdout + p.stderr)[-1500:]
     if p.returncode == 0:
         return "survived", time.time() - t0, tail
-    if p.returncode == 1:
+    if p.returncode == 1 or p.returncode < 0:  # a test failed, or the run crashed (signal)
         return "killed", time.time() - t0, tail
     return "incompetent", time.time() - t0, tail
 
@@ -469,9 +472,7 @@ def report(mutants, results):
         r = results.get(m["id"])
         if r is None:
             continue
-        st = r["status"]
-        if st == "survived" and m["id"] in EQUIVALENT:
-            st = "equivalent"
+        st = _status(m, r)
         counts[st] = counts.get(st, 0) + 1
         if st in ("survived", "timeout", "incompetent", "equivalent"):
             why = EQUIVALENT.get(m["id"], "") if st == "equivalent" else ""
@@ -481,8 +482,7 @@ def report(mutants, results):
     for m in mutants:
         r = results.get(m["id"])
         if r is not None:
-            st = r.get("before", r["status"])
-            st = "equivalent" if st == "survived" and m["id"] in EQUIVALENT else st
+            st = _status(m, dict(r, status=r.get("before", r["status"])))
             before[st] = before.get(st, 0) + 1
     mb = sum(v for k, v in before.items() if k in ("killed", "survived", "timeout"))
     if mb:
@@ -496,6 +496,17 @@ def report(mutants, results):
               "(timeouts count as killed; equivalent and incompetent excluded)")
     print("| id | status | where | op | mutation | why equivalent |\n|---|---|---|---|---|---|")
     print("\n".join(rows))
+
+
+def _status(m, r):
+    st = r["status"]
+    if st == "survived" and m["id"] in EQUIVALENT:
+        return "equivalent"
+    tail = r.get("tail", "")
+    if st == "incompetent" and ("Fatal Python error" in tail or "Segmentation fault" in tail
+                                or re.search(r"\(total: \d+\)\s*$", tail)):
+        return "killed"  # the tests crashed (a segfault in the compiled kernel)
+    return st
 
 
 def _short(text, n=70):
