@@ -196,6 +196,9 @@ class Analogue:
     e_required: tuple | None = None  #: e(v) the lab must show (= the original's)
     e_error: tuple | None = None  #: e(candidate) - e(required) at lab_speeds
     ranked_by: str = "elastic constant"  #: "b" when both A are known
+    #: inside the measured tolerance band of the chute at alpha = 0.1
+    #: (:func:`collide.tolerance.within_band`; A assumed as required when unknown)
+    band: object = None
 
     @property
     def max_e_error(self) -> float | None:
@@ -213,7 +216,10 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
     ranked by |ln(b_candidate / b_required)| (both constants); candidates without A
     follow, ranked by |ln(E_candidate / E_required)| for E = Y/(rho(1-nu^2)) (then
     b changes by (E_c/E_r)^(2/5) - 1 at the required A). Without the original's A the
-    ranking is by the elastic constant alone.
+    ranking is by the elastic constant alone. Each analogue also carries ``band``, the
+    verdict of :func:`collide.tolerance.within_band`: whether its mismatches lie inside
+    the band measured for the paper's chute at alpha = 0.1 (``paper_figures/analogue_tolerance.py``;
+    with A unknown it assumes the required A).
 
     Parameters
     ----------
@@ -255,14 +261,21 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
         from .collision import restitution_for
 
         e_req = restitution_for(lab_g, target, lab_r, end=end)
-    out = []
+    from .tolerance import within_band
+
+    ranked = []
     for cand in candidates:
         ratio = cand.elastic_constant / required
+        log_e = math.log(cand.elastic_constant) - math.log(required)  # no under/overflow
         kw = {}
+        key = (1, abs(log_e))
+        a_ratio = None
         if target.A is not None and cand.A is not None and target.A > 0:
             a_ratio = cand.A / target.A
             kw = dict(candidate_A=cand.A, A_relative_mismatch=a_ratio - 1.0,
                       b_mismatch=a_ratio * ratio**b_power - 1.0, ranked_by="b")
+            key = (0, abs(math.log(cand.A) - math.log(target.A) + b_power * log_e)
+                   if cand.A > 0 else math.inf)
             if e_req is not None:
                 from .collision import restitution_for
 
@@ -271,18 +284,15 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
                           e_error=tuple((e_c - e_req).tolist()))
         elif cand.A is not None:
             kw = dict(candidate_A=cand.A)
-        out.append(Analogue(
+        if ratio > 0 and math.isfinite(ratio) and (a_ratio is None or (
+                a_ratio > 0 and math.isfinite(a_ratio))):
+            kw["band"] = within_band(ratio, a_ratio)
+        ranked.append((key, Analogue(
             name=cand.name, elastic_constant=cand.elastic_constant,
             relative_mismatch=ratio - 1.0, required_A=target.A,
-            b_relative_change=ratio**b_power - 1.0, material=cand, **kw))
-
-    def key(a):
-        if a.b_mismatch is not None:
-            return (0, abs(math.log1p(a.b_mismatch)) if a.b_mismatch > -1 else math.inf)
-        return (1, abs(math.log1p(a.relative_mismatch)))
-
-    out.sort(key=key)
-    return out
+            b_relative_change=ratio**b_power - 1.0, material=cand, **kw)))
+    ranked.sort(key=lambda t: t[0])
+    return [a for _, a in ranked]
 
 
 #: The paper's Table I as printed, in SI units (m, kg/m^3, Pa, s).

@@ -215,7 +215,7 @@ def test_forced_huge_step_stops_with_a_clear_error():
     with pytest.raises(SimulationError, match="tunnelling at t = 1 s") as info:
         run(scene, 1.0, dt=1.0, force=True, progress=False)
     err = info.value
-    assert err.failure["what"] == "tunnelling" and err.failure["step"] == 1
+    assert err.failure["check"] == "tunnelling" and err.failure["step"] == 1
     assert err.state.time == 0.0 and np.all(np.isfinite(err.state.positions))
     assert err.state.positions[:, 1].min() > 0.0
 
@@ -241,7 +241,7 @@ def test_failure_checks(fault):
     bad = State(**fields).without_list()
     with pytest.raises(SimulationError, match=want) as info:
         advance(s, bad, 100, dt)
-    assert info.value.failure["what"] == want and info.value.failure["step"] == bad.step + 1
+    assert info.value.failure["check"] == want and info.value.failure["step"] == bad.step + 1
     assert info.value.state is bad
     sphere = {"below": 4, "nan": 7, "overlap": None}[fault]
     if sphere is not None:

@@ -40,11 +40,14 @@ def deck_timestep(folder):
 
 @pytest.mark.parametrize("alpha", [1.0, 1 / 16])
 def test_deck_timestep_within_its_bound(tmp_path, alpha):
-    """Default step: the largest one <= tau_c/50 that divides the output interval."""
+    """Default step: the largest one <= tau_c/k (k = the DEM's documented
+    ``STEPS_PER_COLLISION``) that divides the output interval."""
     scene = scale(chute_scene(**KW), alpha)
     out = lammps(scene, tmp_path)
     dt, deck = deck_timestep(tmp_path)
-    bound = tau_c(scene) / 50
+    from collide.dem.simulate import STEPS_PER_COLLISION
+
+    bound = tau_c(scene) / STEPS_PER_COLLISION
     assert dt == out.dt
     assert dt <= bound * (1 + 1e-9)
     per_output = scene.output_interval / dt

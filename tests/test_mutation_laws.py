@@ -125,9 +125,6 @@ def test_large_b_restitution_tail_against_reference():
                                                                .e_force), rel=1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9: tau_c beyond the fast evaluator's range "
-                   "(b > 1e3, force end) falls back to a diffrax solve that is 17x off at "
-                   "b = 1e4 on this branch; remove the mark when fixed")
 def test_force_end_duration_beyond_the_fitted_range():
     bs = np.array([3e3, 1e4])
     tau = collision.duration(bs, end="force", method="fast")

@@ -75,7 +75,9 @@ def run(args):
          "elastic_mismatch": a.relative_mismatch, "A": a.candidate_A,
          "A_mismatch": a.A_relative_mismatch, "b_mismatch_elastic_only": a.b_relative_change,
          "b_mismatch": a.b_mismatch, "e_error": None if a.e_error is None else list(a.e_error),
-         "max_e_error": a.max_e_error, "ranked_by": a.ranked_by} for a in ranking]
+         "max_e_error": a.max_e_error, "ranked_by": a.ranked_by,
+         "in_band": None if a.band is None else a.band.inside,
+         "band_A_known": None if a.band is None else a.band.A_known} for a in ranking]
     if args.json:
         print_json(out)
         return 0
@@ -102,7 +104,7 @@ def run(args):
         print("  (give --speeds and --radius for b and the error in e(v))")
     print("candidates (mismatch = candidate / required - 1):")
     print(f"  {'name':<18}{'Y/(rho(1-nu2))':>15}{'elastic':>10}{'A [s]':>11}{'A':>10}"
-          f"{'b':>10}{'max|de|':>10}")
+          f"{'b':>10}{'max|de|':>10}  band")
     for a in ranking[: args.top]:
         def pct(x):
             return "-" if x is None else f"{x:+.1%}"
@@ -111,7 +113,11 @@ def run(args):
             ("-" if target.A is None else f"({a.b_relative_change:+.1%})")
         de = "-" if a.max_e_error is None else f"{a.max_e_error:.2g}"
         print(f"  {a.name:<18}{a.elastic_constant:>15.4e}{pct(a.relative_mismatch):>10}"
-              f"{cand_a:>11}{pct(a.A_relative_mismatch):>10}{b_txt:>10}{de:>10}")
+              f"{cand_a:>11}{pct(a.A_relative_mismatch):>10}{b_txt:>10}{de:>10}  "
+              + ("-" if a.band is None else ("inside" if a.band.inside else "outside")
+                 + ("" if a.band.A_known else "*")))
     if target.A is not None and not any(a.b_mismatch is not None for a in ranking):
         print("  (no candidate has a known A; b in parentheses assumes it has the required A)")
+    print("band: inside/outside the tolerance band measured for the paper's chute at "
+          "alpha = 0.1 (collide.tolerance; * = A unknown, assumed as required)")
     return 0

@@ -61,7 +61,6 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
     from tqdm.auto import tqdm
 
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or jobs < 1):
-        from ..errors import InputError
         raise InputError(f"jobs = {jobs!r} is invalid: must be an integer >= 1")
     if quick and full:
         raise InputError("quick and full are exclusive: pick one size")

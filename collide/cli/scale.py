@@ -45,7 +45,8 @@ def run(args):
                        "relative_mismatch": a.relative_mismatch,
                        "required_A": a.required_A, "b_relative_change": a.b_relative_change,
                        "A": a.candidate_A, "A_mismatch": a.A_relative_mismatch,
-                       "b_mismatch": a.b_mismatch}
+                       "b_mismatch": a.b_mismatch,
+                       "in_band": None if a.band is None else a.band.inside}
                       for a in analogues[:top]],
     }
     if args.time is not None:

@@ -349,7 +349,7 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
         msg = (f"{STATUS[status]} at t = {t_fail:.6g} s (step {step}): {what}; "
                f"dt = {dt:.3g} s is probably too large")
         err = SimulationError(msg, state=state, failure={
-            "what": STATUS[status], "step": step, "time": t_fail, "sphere": i,
+            "check": STATUS[status], "step": step, "time": t_fail, "sphere": i,
             "partner": j, "dt": dt, "max_compression": float(worst), "message": msg})
         err.failed_state = _state(k, nbr, scene, step, t_fail, min(count, nbr.size))
         raise err

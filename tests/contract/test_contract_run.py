@@ -57,12 +57,25 @@ def test_overlap_stop_keeps_the_checkpoint(tmp_path):
     assert failure["failure"]["check"] and failure["step"] > 0
 
 
-def test_non_finite_observable_stops_the_run():
-    """A state that is finite but whose observable is not (here: gravity so large that the
-    kinetic energy overflows) stops the run instead of recording inf."""
-    s = chute_scene(**SMALL).replace(gravity=1e300, dt=1e-6)
-    with pytest.raises(SimulationError, match="non-finite|not finite"):
-        run(s, 0.01, dt=1e-6, force=True, progress=False)
+def test_non_finite_observable_stops_the_run(monkeypatch, tmp_path):
+    """Fault injection: the granular temperature turns NaN at the second output (the
+    state itself stays finite, so only the observable check can catch it). The run stops
+    with the check named, and failure.json records it."""
+    from collide.dem import observe
+
+    real, calls = observe.granular_temperature, []
+
+    def faulty(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs) if len(calls) < 2 else float("nan")
+
+    monkeypatch.setattr(observe, "granular_temperature", faulty)
+    s = chute_scene(**SMALL)
+    with pytest.raises(SimulationError, match="non-finite temperature"):
+        run(s, 0.01, out=tmp_path, progress=False)
+    failure = json.loads((tmp_path / "failure.json").read_text())
+    assert failure["failure"]["check"] == "non-finite observable"
+    assert failure["failure"]["observable"] == "temperature"
 
 
 @pytest.mark.parametrize("interval, dt", [(0.002, None), (0.002, 3e-5), (0.003, 7e-5),
