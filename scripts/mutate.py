@@ -3,9 +3,12 @@
 Usage (from the repository root; results in benchmarks/mutation.json, resumable)::
 
     python scripts/mutate.py list                     # the selected mutants
-    python scripts/mutate.py run --jobs 2             # run them (nice -n 10, one tree each)
-    python scripts/mutate.py run --only survived --tests-extra 'tests/test_mutation_*.py'
-    python scripts/mutate.py report                   # kill rate and survivors
+    python scripts/mutate.py run --jobs 2 --only pending+survived \
+        --tests-extra 'tests/test_mutation_*.py'      # nice -n 10, one tree each; a survivor
+                                                      # of the suite then runs the new tests
+    python scripts/mutate.py report                   # kill rates before/after, survivors
+
+See docs/mutation.md for the method and the last results.
 
 Mutants are generated from the AST of each module (only the source segment of the
 mutated node is replaced, so the rest of the file is byte-identical) with these
