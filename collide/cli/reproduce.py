@@ -22,7 +22,7 @@ from ..errors import InputError
 
 #: the scripts, in the order they run (cheap first; fig2 before fig1, which reuses its run)
 SCRIPTS = ["table1_materials", "table2_scaling", "plexiglass_example", "restitution_vs_alpha",
-           "work_precision", "fig2_density_profile", "fig1_snapshot"]
+           "work_precision", "calibration_example", "fig2_density_profile", "fig1_snapshot"]
 #: run by ``--full`` only (or named in ``--only``): ensembles of DEM runs (issue 12)
 FULL_SCRIPTS = ["scaling_validation", "analogue_tolerance", "naive_steady"]
 
