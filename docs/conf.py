@@ -34,7 +34,7 @@ extensions = [
     "collide_docs",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "README.md", "tutorials/*.ipynb", "tutorials/*.py",
+exclude_patterns = ["_build", "README.md", "measured/*", "tutorials/*.ipynb", "tutorials/*.py",
                     "tutorials/*.zip", "tutorials/*.json", "tutorials/*.md5"]
 templates_path = ["_templates"]
 

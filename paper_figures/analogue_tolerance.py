@@ -31,18 +31,20 @@ import _ensemble as E  # noqa: E402
 
 ALPHA = 0.1
 FACTORS = (0.5, 0.8, 0.9, 1.0, 1.1, 1.25, 2.0)
-# (f_E, f_A): b kept (f_A = f_E^(-2/5)) with E off by 2x (the compute budget of this
-# session allowed no more; (2, 2), (0.5, 0.5), (1.25, 0.8), (0.8, 1.25) are natural next)
-COMBOS = ((2.0, 2.0 ** -0.4), (0.5, 0.5 ** -0.4))
+# (f_E, f_A): b kept (f_A = f_E^(-2/5)) with E off by 2x, and both constants off together
+COMBOS = ((2.0, 2.0 ** -0.4), (0.5, 0.5 ** -0.4), (2.0, 2.0), (0.5, 0.5), (1.25, 0.8),
+          (0.8, 1.25))
 TOL_BASES = (0, 1)
 IMPACT_SPEED = 1.0  #: original's units [m/s] for e(b) (scaled by sqrt(alpha))
 P_DISTINGUISHABLE = 0.01
 
 
 def points(size: str) -> list[tuple]:
-    """(f_E, f_A) of the mismatch runs; ``quick`` (the CI test) keeps 0.5, 1 and 2."""
+    """(f_E, f_A) of the mismatch runs; ``quick`` (the CI test) keeps 0.5, 1 and 2 and the
+    two b-preserving combinations."""
     fs = (0.5, 1.0, 2.0) if size == "quick" else FACTORS
-    return [(f, 1.0) for f in fs] + [(1.0, f) for f in fs if f != 1.0] + list(COMBOS)
+    combos = COMBOS[:2] if size == "quick" else COMBOS
+    return [(f, 1.0) for f in fs] + [(1.0, f) for f in fs if f != 1.0] + list(combos)
 
 
 def specs(size: str, tol_bases=TOL_BASES) -> list[E.Spec]:
