@@ -444,3 +444,44 @@ def compare(recs: dict, specs: list[Spec], noise: dict, band) -> dict:
                          distance_rank(d_pair, noise["D_within_base"])["p"]),
             "stopped": [recs[s.key]["t_end"] for s in specs if recs[s.key]["stopped"]],
             "steady": {s.key: recs[s.key]["steady"] for s in specs}}
+
+
+# --- the shared face of the ensemble scripts ------------------------------------------
+
+
+def resolve_size(size, quick: bool, default: str) -> str:
+    """The run size of a script call: ``size``, else quick, else the script's default."""
+    size = size or ("quick" if quick else default)
+    if size not in SIZES:
+        from collide.errors import InputError
+
+        raise InputError(f"size = {size!r} is invalid: must be one of {sorted(SIZES)}")
+    return size
+
+
+def run_and_summarise(stem: str, default: str, size: str, specs, analyse, markdown, out,
+                      jobs, only_finished: bool) -> tuple[dict, dict, str]:
+    """Run (or read back) ``specs``, analyse them, write ``<stem>[_size].json`` and ``.md``.
+
+    Returns ``(summary, records, stem)``; the caller plots (and writes anything else)."""
+    import _common
+
+    t0 = time.perf_counter()
+    recs = run_all(specs, size, out, jobs, only_finished=only_finished)
+    s = analyse(recs)
+    s["wall_time_s"] = time.perf_counter() - t0
+    s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
+    stem = stem + ("" if size == default else f"_{size}")
+    _common.save_json(out, stem, s, {"size": size, "specs": [x.key for x in specs]})
+    _common.save_text(out, stem + ".md", markdown(s))
+    return s, recs, stem
+
+
+def add_arguments(p, full_help: str) -> None:
+    """The command-line flags every ensemble script shares."""
+    p.add_argument("--full", action="store_true", help=full_help)
+    p.add_argument("--jobs", type=int, default=None,
+                   help="parallel runs (processes; default: the cores this process may use)")
+    p.add_argument("--size", default=None, choices=sorted(SIZES), help="run size")
+    p.add_argument("--only-finished", action="store_true", dest="only_finished",
+                   help="run nothing: summarise the runs that have finished")

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -203,20 +202,13 @@ def plot(s, out, stem):
 
 def main(out_dir=None, quick=False, full=False, jobs=None, size=None, tol_bases=None,
          only_finished=False):
-    t0 = time.perf_counter()
-    size = size or ("quick" if quick else "reduced")
-    if size not in E.SIZES:
-        raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
+    size = E.resolve_size(size, quick, "reduced")
     out = _common.out_dir(out_dir)
     tol_bases = TOL_BASES if tol_bases is None else tuple(tol_bases)
-    recs = E.run_all(specs(size, tol_bases), size, out, jobs, only_finished=only_finished)
-    s = analyse(recs, size, tol_bases)
-    s["wall_time_s"] = time.perf_counter() - t0
-    s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
-    stem = "analogue_tolerance" + ("" if size == "reduced" else f"_{size}")
-    _common.save_json(out, stem, s, {"size": size,
-                                     "specs": [x.key for x in specs(size, tol_bases)]})
-    _common.save_text(out, stem + ".md", markdown(s))
+    s, _, stem = E.run_and_summarise("analogue_tolerance", "reduced", size,
+                                     specs(size, tol_bases),
+                                     lambda r: analyse(r, size, tol_bases), markdown, out, jobs,
+                                     only_finished)
     band = {"alpha": ALPHA, "size": size, "n_particles": s["parameters"]["n_particles"],
             "duration_s": s["parameters"]["duration"], "test": s["test"], **s["band"],
             "points": [{k: p[k] for k in ("elastic_factor", "A_factor", "b_ratio",
@@ -230,12 +222,7 @@ def main(out_dir=None, quick=False, full=False, jobs=None, size=None, tol_bases=
 
 
 def _extra(p):
-    p.add_argument("--full", action="store_true", help="same as the default (reduced) size")
-    p.add_argument("--jobs", type=int, default=None,
-                   help="parallel runs (processes; default: the cores this process may use)")
-    p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
-    p.add_argument("--only-finished", action="store_true", dest="only_finished",
-                   help="run nothing: summarise the runs that have finished")
+    E.add_arguments(p, "same as the default (reduced) size")
     p.add_argument("--tol-bases", type=int, nargs="+", default=None, dest="tol_bases",
                    help=f"bases of the mismatch runs (default {list(TOL_BASES)})")
 

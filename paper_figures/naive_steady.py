@@ -28,10 +28,8 @@ Outputs: ``naive_steady{_size}.{json,md,png,pdf}``.
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common  # noqa: E402
@@ -187,30 +185,18 @@ def plot(recs, s, out, stem):
 
 
 def main(out_dir=None, quick=False, full=False, jobs=None, size=None, only_finished=False):
-    t0 = time.perf_counter()
-    size = size or ("quick" if quick else "reduced")
-    if size not in E.SIZES:
-        raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
+    size = E.resolve_size(size, quick, "reduced")
     out = _common.out_dir(out_dir)
-    recs = E.run_all(specs(size), size, out, jobs, only_finished=only_finished)
-    s = analyse(recs, size)
-    s["wall_time_s"] = time.perf_counter() - t0
-    s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
-    stem = "naive_steady" + ("" if size == "reduced" else f"_{size}")
-    _common.save_json(out, stem, s, {"size": size, "specs": [x.key for x in specs(size)]})
-    _common.save_text(out, stem + ".md", markdown(s))
+    s, recs, stem = E.run_and_summarise("naive_steady", "reduced", size, specs(size),
+                                        lambda r: analyse(r, size), markdown, out, jobs,
+                                        only_finished)
     plot(recs, s, out, stem)
     print(markdown(s))
     return s
 
 
 def _extra(p):
-    p.add_argument("--full", action="store_true", help="same as the default (reduced) size")
-    p.add_argument("--jobs", type=int, default=None,
-                   help="parallel runs (processes; default: the cores this process may use)")
-    p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
-    p.add_argument("--only-finished", action="store_true", dest="only_finished",
-                   help="run nothing: summarise the runs that have finished")
+    E.add_arguments(p, "same as the default (reduced) size")
 
 
 if __name__ == "__main__":

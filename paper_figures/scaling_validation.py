@@ -22,9 +22,7 @@ Outputs: ``scaling_validation{_size}.{json,md,png,pdf}``.
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +98,7 @@ def markdown(s: dict) -> str:
     for q, v in o.items():
         lines.append(f"| {q} | {v['all_members_mean']:.4g} | {v['initial_state_sd']:.3g} | "
                      f"{v['between_base_sd']:.3g} | {v['all_members_sd']:.3g} |")
-    lines += ["", f"Profile distance D: replica vs original (same base) "
+    lines += ["", "Profile distance D: replica vs original (same base) "
               + ", ".join(f"{x:.4f}" for x in n["D_within_base"])
               + "; between the originals of different bases "
               + ", ".join(f"{x:.4f}" for x in n["D_between_bases"]) + ".", "",
@@ -196,30 +194,18 @@ def plot(recs, s, out, stem):
 
 def main(out_dir=None, quick=False, full=False, jobs=None, size=None, only_finished=False):
     """Run (or read back) every run and write the summary; returns it."""
-    t0 = time.perf_counter()
-    size = size or ("quick" if quick else "default")
-    if size not in E.SIZES:
-        raise ValueError(f"size = {size!r} is invalid: must be one of {sorted(E.SIZES)}")
+    size = E.resolve_size(size, quick, "default")
     out = _common.out_dir(out_dir)
-    recs = E.run_all(specs(size), size, out, jobs, only_finished=only_finished)
-    s = analyse(recs, size)
-    s["wall_time_s"] = time.perf_counter() - t0
-    s["run_wall_time_s"] = sum(r["wall_time_s"] for r in recs.values())
-    stem = "scaling_validation" + ("" if size == "default" else f"_{size}")
-    _common.save_json(out, stem, s, {"size": size, "specs": [x.key for x in specs(size)]})
-    _common.save_text(out, stem + ".md", markdown(s))
+    s, recs, stem = E.run_and_summarise("scaling_validation", "default", size, specs(size),
+                                        lambda r: analyse(r, size), markdown, out, jobs,
+                                        only_finished)
     plot(recs, s, out, stem)
     print(markdown(s))
     return s
 
 
 def _extra(p):
-    p.add_argument("--full", action="store_true", help="the default size (as in reproduce --full)")
-    p.add_argument("--jobs", type=int, default=None,
-                   help="parallel runs (processes; default: the cores this process may use)")
-    p.add_argument("--size", default=None, choices=sorted(E.SIZES), help="run size")
-    p.add_argument("--only-finished", action="store_true", dest="only_finished",
-                   help="run nothing: summarise the runs that have finished")
+    E.add_arguments(p, "the default size (as in reproduce --full)")
 
 
 if __name__ == "__main__":

@@ -184,7 +184,10 @@ def _state_of(data: dict, none: list):
         if f.name in none:
             kw[f.name] = None
             continue
-        a = data[f"state_{f.name}"] if f"state_{f.name}" in data else data[f.name]  # 0.1.0
+        key = f"state_{f.name}" if f"state_{f.name}" in data else f.name  # 0.1.0: no prefix
+        if key not in data and f.default is not dataclasses.MISSING:
+            continue  # a field newer than the checkpoint (0.1.0 has no neighbour list)
+        a = data[key]
         kw[f.name] = a.item() if a.ndim == 0 else a
     return State(**kw)
 
@@ -423,7 +426,8 @@ class ResultsFolder:
             raise _Corrupt(f"it is not a checkpoint of this collide ({type(exc).__name__}: "
                            f"{exc})") from None
         bad = {k: v for k, v in state.as_dict().items()
-               if isinstance(v, (np.ndarray, float)) and not np.all(np.isfinite(v))}
+               if isinstance(v, (np.ndarray, float)) and not np.all(np.isfinite(v))
+               and not (k == "list_skin" and not state.has_list)}  # NaN: no list carried
         if bad or not np.all(np.isfinite(series)):
             raise _Corrupt(f"it holds non-finite values ({', '.join(bad) or 'series'})")
         missing = [self.frames_path(k) for k in range(chunk)

@@ -187,22 +187,35 @@ def test_a_deleted_series_does_not_resume_with_a_short_history(folder, whole):
     assert res.series["t"].size == whole.series["t"].size == 7
 
 
+#: the state fields a 0.1.0 checkpoint holds (no neighbour list: it was rebuilt per call)
+_STATE_0_1_0 = ("step", "time", "positions", "velocities", "spins", "accelerations",
+                "angular_accelerations", "previous_accelerations",
+                "previous_angular_accelerations")
+
+
 def _to_0_1_0(folder):
     with np.load(folder / "checkpoint.npz") as f:
         data = {k: f[k] for k in f.files}
     new = json.loads(str(data["meta"]))
     meta = {"dt": new["dt"], "chunk": new["chunk"], "n_series": len(data["series"]),
             "fingerprint": new["fingerprint"], "version": new["version"]}  # 0.1.0's keys
-    old = {k.removeprefix("state_"): v for k, v in data.items() if k.startswith("state_")}
+    old = {k.removeprefix("state_"): v for k, v in data.items()
+           if k.startswith("state_") and k.removeprefix("state_") in _STATE_0_1_0}
     np.savez(folder / "checkpoint.npz", meta=json.dumps(meta), scene=new["scene"], **old)
     (folder / "checkpoint.prev.npz").unlink()
     np.savez(folder / "series.npz", **load_series(folder))  # no checksum either
 
 
 def test_a_checkpoint_of_collide_0_1_0_resumes(folder, whole):
-    """The format before issue 9: state fields under their own names, no series, no checksum."""
+    """The format before issue 9: state fields under their own names, no neighbour list, no
+    series, no checksum. The resumed run builds a fresh list (as 0.1.0 did at every call), so
+    its neighbours are summed in another order: equal to the uninterrupted run to rounding."""
     _to_0_1_0(folder)
-    assert_resumes_identically(folder, whole)
+    res = run(SCENE, out=folder, progress=False)
+    assert res.state.step == whole.state.step
+    for k in ("positions", "velocities", "spins"):
+        np.testing.assert_allclose(getattr(res.state, k), getattr(whole.state, k),
+                                   rtol=1e-9, atol=1e-12, err_msg=k)
 
 
 def test_a_0_1_0_folder_made_at_the_old_default_step_resumes(tmp_path):
