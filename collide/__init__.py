@@ -15,7 +15,7 @@ from . import symbolic  # noqa: E402
 from .materials import MATERIALS, Material, Pair, material, pair  # noqa: E402
 from .scaling import Analogue, System, find_analogue, naive_scale, scale  # noqa: E402
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 # Solvers load on first use (jax tracing, numba): ``collide.restitution`` etc.
 # ``collide.collision`` is the module; its function is ``collide.collision.collision``.
