@@ -43,6 +43,7 @@ def run(args):
     extra = load_materials(args.materials) if args.materials else {}
     mat = material(args.material, extra)
     alpha = check.positive("alpha", args.alpha)
+    top = check.integer("top", args.top, 1)
     if args.A is not None:
         mat = mat.replace(A=check.nonnegative("A", args.A), A_stderr=None,
                           A_source="given with --A")
@@ -105,7 +106,7 @@ def run(args):
     print("candidates (mismatch = candidate / required - 1):")
     print(f"  {'name':<18}{'Y/(rho(1-nu2))':>15}{'elastic':>10}{'A [s]':>11}{'A':>10}"
           f"{'b':>10}{'max|de|':>10}  band")
-    for a in ranking[: args.top]:
+    for a in ranking[:top]:
         def pct(x):
             return "-" if x is None else f"{x:+.1%}"
         cand_a = "unknown" if a.candidate_A is None else f"{a.candidate_A:.3g}"
