@@ -51,7 +51,8 @@ from scipy import optimize, stats
 from . import _generated as gen
 from . import _validate as check
 from .errors import InputError
-from .materials import Material, material as _material_by_name
+from .materials import Material, pair
+from .materials import material as _material_by_name
 
 __all__ = ["fit_restitution", "FitResult", "read_csv", "example_data", "ValidityWarning",
            "model_restitution", "yield_speed", "plot_fit", "PARAMETERS", "EXAMPLES"]
@@ -255,18 +256,13 @@ def _jacobian(setup, theta, data):
 
 
 def _geometry(material_1, radius_1, material_2, radius_2, wall):
-    r1 = check.positive("radius_1", radius_1)
-    m1 = gen.sphere_mass(material_1.rho, r1)
-    if wall:
-        r2 = math.inf if radius_2 is None else check.positive("radius_2", radius_2,
-                                                               allow_inf=True)
-        r_eff = r1 if r2 == math.inf else gen.effective_radius(r1, r2)
-        return r_eff, m1
-    r2 = r1 if radius_2 is None else check.positive("radius_2", radius_2, allow_inf=True)
-    if r2 == math.inf:
-        return r1, m1
-    return gen.effective_radius(r1, r2), gen.effective_mass(m1, gen.sphere_mass(material_2.rho,
-                                                                                 r2))
+    """R_eff [m] and m_eff [kg] from :func:`collide.materials.pair`; ``wall``: sphere 1
+    against a fixed body (a flat wall, or a frozen sphere of ``radius_2``), m_eff = m_1."""
+    r2 = math.inf if wall and radius_2 is None else radius_2
+    p = pair(material_1, radius_1, material_2, r2, A=0.0)  # A is what the fit finds
+    if not wall:
+        return p.r_eff, p.m_eff
+    return p.r_eff, gen.sphere_mass(material_1.rho, float(radius_1))
 
 
 def _as_material(m, name):
