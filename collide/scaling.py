@@ -25,6 +25,7 @@ from . import _validate as check
 from . import symbolic
 from ._dims import dims_of, label, quantity
 from .materials import MATERIALS, Material
+from .tolerance import b_exponent, within_band
 
 __all__ = ["System", "scale", "naive_scale", "scale_factor", "alpha_range", "find_analogue", "Analogue",
            "table1", "PAPER_TABLE1"]
@@ -250,7 +251,7 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
         list(candidates.values()) if isinstance(candidates, dict) else list(candidates))
     target = scale(material, alpha)
     required = target.elastic_constant
-    b_power = float(symbolic.b_expr.as_powers_dict()[symbolic.kappa])  # b ∝ (kappa/m)^(2/5) ∝ E^(2/5)
+    b_power = b_exponent()  # b ∝ (kappa/m)^(2/5) ∝ E^(2/5)
     lab_g = lab_r = None
     if speeds is not None and radius is not None:
         g = check.positive("speeds", np.atleast_1d(np.asarray(speeds, dtype=np.float64)))
@@ -261,8 +262,6 @@ def find_analogue(material: Material, alpha: float, candidates=None, *, A=None, 
         from .collision import restitution_for
 
         e_req = restitution_for(lab_g, target, lab_r, end=end)
-    from .tolerance import within_band
-
     ranked = []
     for cand in candidates:
         ratio = cand.elastic_constant / required

@@ -29,12 +29,13 @@ from importlib import resources
 from . import _validate as check
 from . import symbolic
 
-__all__ = ["b_ratio", "load_band", "within_band", "BandVerdict"]
+__all__ = ["b_exponent", "b_ratio", "load_band", "within_band", "BandVerdict"]
 
 
 @lru_cache(maxsize=None)
-def _b_power() -> float:
-    """The exponent of kappa (so of E) in b (eq. 6): 2/5."""
+def b_exponent() -> float:
+    """The exponent of kappa (so of E = Y/(rho(1-nu^2))) in b (eq. 6): 2/5, from
+    :data:`collide.symbolic.b_expr`."""
     return float(symbolic.b_expr.as_powers_dict()[symbolic.kappa])
 
 
@@ -50,7 +51,7 @@ def b_ratio(elastic_ratio: float, A_ratio: float = 1.0) -> float:
     """
     fe = check.positive("elastic_ratio", elastic_ratio)
     fa = check.positive("A_ratio", A_ratio)
-    return fa * fe ** _b_power()
+    return fa * fe ** b_exponent()
 
 
 @lru_cache(maxsize=1)

@@ -28,10 +28,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common  # noqa: E402
 import _ensemble as E  # noqa: E402
 
+from collide.tolerance import b_exponent  # noqa: E402
+
 ALPHA = 0.1
 FACTORS = (0.5, 0.8, 0.9, 1.0, 1.1, 1.25, 2.0)
 # (f_E, f_A): b kept (f_A = f_E^(-2/5)) with E off by 2x, and both constants off together
-COMBOS = ((2.0, 2.0 ** -0.4), (0.5, 0.5 ** -0.4), (2.0, 2.0), (0.5, 0.5), (1.25, 0.8),
+_P = b_exponent()  # 2/5: b ∝ A E^(2/5) (eq. 6), tau_0 ∝ E^(-2/5) (eq. 7)
+COMBOS = ((2.0, 2.0 ** -_P), (0.5, 0.5 ** -_P), (2.0, 2.0), (0.5, 0.5), (1.25, 0.8),
           (0.8, 1.25))
 TOL_BASES = (0, 1)
 IMPACT_SPEED = 1.0  #: original's units [m/s] for e(b) (scaled by sqrt(alpha))
@@ -73,7 +76,7 @@ def theory(fe: float, fa: float, size: str) -> dict:
     e0 = float(collision.restitution(b0))
     e1 = float(collision.restitution(b1))
     return {"b": b1, "b_ratio": b1 / b0, "e": e1, "e_exact": e0, "delta_e": e1 - e0,
-            "tau0_ratio": fe ** -0.4}
+            "tau0_ratio": fe ** -_P}
 
 
 def analyse(recs, size, tol_bases=TOL_BASES):
@@ -180,8 +183,8 @@ def plot(s, out, stem):
                        fontsize=6, xytext=(4, 4), textcoords="offset points")
     fe = np.logspace(np.log10(0.45), np.log10(2.2), 50)
     for fb in (0.8, 0.9, 1.0, 1.1, 1.25):
-        ax[0].plot(fe, fb * fe ** -0.4, "k:", lw=0.6)
-        ax[0].text(2.2, fb * 2.2 ** -0.4, f"f_b={fb:g}", fontsize=6)
+        ax[0].plot(fe, fb * fe ** -_P, "k:", lw=0.6)
+        ax[0].text(2.2, fb * 2.2 ** -_P, f"f_b={fb:g}", fontsize=6)
     ax[0].set(xscale="log", yscale="log", xlabel="f_E (elastic constant / required)",
               ylabel="f_A (A / required)",
               title=f"α = {s['alpha']:g}: green = within noise, red = distinguishable\n"
