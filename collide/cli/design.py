@@ -37,13 +37,10 @@ def run(args):
 
     from .. import _validate as check
     from ..collision import damping_parameter
-    from ..materials import MATERIALS, load_materials, material
     from ..scaling import find_analogue, scale, scale_factor
+    from .scale import original_and_candidates
 
-    extra = load_materials(args.materials) if args.materials else {}
-    mat = material(args.material, extra)
-    alpha = check.positive("alpha", args.alpha)
-    top = check.integer("top", args.top, 1)
+    mat, alpha, top, cands = original_and_candidates(args)
     if args.A is not None:
         mat = mat.replace(A=check.nonnegative("A", args.A), A_stderr=None,
                           A_source="given with --A")
@@ -55,8 +52,6 @@ def run(args):
         if speeds.size == 2:  # a range: sample it
             speeds = np.geomspace(speeds.min(), speeds.max(), 5)
     target = scale(mat, alpha)
-    cands = {m.name: m for m in MATERIALS.values() if m.name != "chute"}
-    cands.update({k: v for k, v in extra.items() if v.name != mat.name})
     ranking = find_analogue(mat, alpha, cands, speeds=speeds, radius=args.radius,
                             end=args.end)
     v_factor = scale_factor((1, -1, 0), alpha)

@@ -17,22 +17,33 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def run(args):
-    import math
-
+def original_and_candidates(args):
+    """The flags ``scale`` and ``design`` share: the original material (from the table or
+    ``--materials``), alpha, top, and the candidates (the table without the paper's model
+    "chute", plus ``--materials``, without the original itself)."""
     from .. import _validate as check
-    from ..errors import InputError
     from ..materials import MATERIALS, load_materials, material
-    from ..scaling import find_analogue, scale, scale_factor
 
     extra = load_materials(args.materials) if args.materials else {}
     mat = material(args.material, extra)
     alpha = check.positive("alpha", args.alpha)
     top = check.integer("top", args.top, 1)
+    cands = {m.name: m for m in MATERIALS.values() if m.name != "chute"}
+    cands.update(extra)
+    cands.pop(mat.name, None)
+    return mat, alpha, top, cands
+
+
+def run(args):
+    import math
+
+    from .. import _validate as check
+    from ..errors import InputError
+    from ..scaling import find_analogue, scale, scale_factor
+
+    mat, alpha, top, cands = original_and_candidates(args)
     target = scale(mat, alpha)
     time_factor = scale_factor((0, 1, 0), alpha)
-    cands = None if not extra else [m for m in {**MATERIALS, **extra}.values()
-                                    if m.name not in ("chute", mat.name)]
     analogues = find_analogue(mat, alpha, cands)
     out = {
         "material": mat.name, "alpha": alpha,
