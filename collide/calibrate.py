@@ -137,6 +137,7 @@ def read_csv(path, *, with_durations: bool = False):
         raise InputError(f"data = {str(path)!r} is invalid: no data rows")
     arrays = {k: np.asarray(v) for k, v in cols.items()}
     _check_data(arrays["impact_speed"], arrays["restitution"], arrays.get("sigma"),
+                names=("impact_speed", "restitution"),
                 where=lambda i: f" ({path.name} line {lines[1 + i][0]})")
     out = (arrays["impact_speed"], arrays["restitution"], arrays.get("sigma"))
     if with_durations:
@@ -144,9 +145,11 @@ def read_csv(path, *, with_durations: bool = False):
     return out
 
 
-def _check_data(g, e, sigma, where=lambda i: ""):
-    for name, arr, ok, valid in (("impact_speed", g, g > 0, "> 0 [m/s]"),
-                                 ("restitution", e, (e > 0) & (e <= 1), "in (0, 1]")):
+def _check_data(g, e, sigma, where=lambda i: "", names=("speeds", "e")):
+    """Speeds > 0, e in (0, 1], sigma > 0, all finite; ``names``: the parameters (library)
+    or the CSV columns the user gave."""
+    for name, arr, ok, valid in ((names[0], g, g > 0, "> 0 [m/s]"),
+                                 (names[1], e, (e > 0) & (e <= 1), "in (0, 1]")):
         bad = np.flatnonzero(~(ok & np.isfinite(arr)))
         if bad.size:
             i = int(bad[0])

@@ -93,8 +93,10 @@ def _check_jax(name, value, valid, ok):
 
     if not isinstance(value, jax.core.Tracer):
         arr = np.asarray(value)
-        if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number)
-                                       or arr.dtype == bool):
+        if arr.dtype == bool or np.iscomplexobj(arr):
+            raise InputError(f"{name} = {value!r} is invalid: must be a real number "
+                             f"(got {arr.dtype})")
+        if arr.dtype == object or not np.issubdtype(arr.dtype, np.number):
             check.finite(name, value)
         checker = {"finite and >= 0": check.nonnegative, "finite and > 0": check.positive}
         checker[valid](name, np.asarray(arr, dtype=np.float64))

@@ -40,10 +40,9 @@ def map_jobs(fn, tasks, jobs=None, on_done=None):
         Called as ``on_done(index, result)`` as each job finishes (progress).
     """
     tasks = list(tasks)
-    jobs = default_jobs() if jobs is None else int(jobs)
-    if jobs < 1:
-        from collide.errors import InputError
-        raise InputError(f"jobs = {jobs!r} is invalid: must be an integer >= 1")
+    from collide import _validate as check
+
+    jobs = default_jobs() if jobs is None else check.integer("jobs", jobs, 1)
     results = [None] * len(tasks)
     if jobs == 1 or len(tasks) <= 1:
         for i, args in enumerate(tasks):

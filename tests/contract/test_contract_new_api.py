@@ -1,0 +1,124 @@
+"""The contract of the API added in 0.2 (calibration, JAX restitution, the tolerance band,
+parallel jobs, threads): bad input is an InputError naming the parameter; the CLI flags
+added with it are one line, exit 2."""
+
+import math
+
+import numpy as np
+import pytest
+
+import collide
+from collide import calibrate, tolerance
+from collide.collision import damping_si, restitution_si
+from collide.errors import InputError
+from collide.materials import load_materials, save_materials
+
+from _contract import assert_one_line, cli
+
+NYLON = collide.material("nylon")
+SI = dict(Y=8e9, nu=0.2, rho=2000.0, A=2e-5, radius_1=0.05)
+BAD = [math.nan, math.inf, -1.0, 0.0, "x", None, True, 1j]
+
+
+@pytest.mark.parametrize("name", ["Y", "rho", "A", "radius_1"])
+@pytest.mark.parametrize("value", BAD)
+def test_restitution_si_bad_argument(name, value):
+    if name == "A" and value == 0.0:
+        assert np.isfinite(restitution_si(1.0, **dict(SI, A=0.0)))  # A = 0 is elastic
+        return
+    with pytest.raises(InputError, match=name):
+        restitution_si(1.0, **dict(SI, **{name: value}))
+
+
+@pytest.mark.parametrize("value", [math.nan, -1.0, 0.5, 2.0, "x"])
+def test_damping_si_bad_nu(value):
+    with pytest.raises(InputError, match="nu"):
+        damping_si(1.0, **dict(SI, nu=value))
+
+
+@pytest.mark.parametrize("value", [math.nan, -1.0, 0.0, math.inf])
+def test_restitution_si_bad_speed(value):
+    with pytest.raises(InputError, match="impact_speed"):
+        restitution_si(value, **SI)
+
+
+@pytest.mark.parametrize("fe, fa, name", [(0.0, 1.0, "elastic_ratio"), (math.nan, 1.0,
+                         "elastic_ratio"), (-2.0, None, "elastic_ratio"),
+                         (1.0, 0.0, "A_ratio"), (1.0, math.inf, "A_ratio"),
+                         (1.0, "x", "A_ratio")])
+def test_tolerance_bad_ratio(fe, fa, name):
+    with pytest.raises(InputError, match=name):
+        tolerance.within_band(fe, fa)
+    with pytest.raises(InputError, match=name):
+        tolerance.b_ratio(fe, 1.0 if fa is None else fa)
+
+
+@pytest.mark.parametrize("speeds, e, name", [
+    ([1.0, 2.0, 3.0], [0.9, 1.2, 0.8], "e"),
+    ([1.0, -2.0, 3.0], [0.9, 0.85, 0.8], "speeds"),
+    ([1.0, math.nan, 3.0], [0.9, 0.85, 0.8], "speeds"),
+    ([1.0, 2.0, 3.0], [0.9, math.nan, 0.8], "e"),
+    ([1.0, 2.0], [0.9, 0.85, 0.8], "e"),
+    ([1.0], [0.9], "points"),
+])
+def test_fit_restitution_bad_data(speeds, e, name):
+    with pytest.raises(InputError, match=name):
+        calibrate.fit_restitution(speeds, e, material_1=NYLON, radius_1=0.005)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(radius_1=-1.0), "radius_1"), (dict(radius_1=math.nan), "radius_1"),
+    (dict(material_1=None), "material_1"), (dict(fit=("B",)), "fit"),
+    (dict(end="sideways"), "end"), (dict(sigma=[0.01, -0.01, 0.01]), "sigma"),
+])
+def test_fit_restitution_bad_argument(kwargs, name):
+    kw = {**dict(material_1=NYLON, radius_1=0.005), **kwargs}
+    with pytest.raises(InputError, match=name):
+        calibrate.fit_restitution([0.5, 1.0, 2.0], [0.95, 0.93, 0.9],
+                                  **{k: v for k, v in kw.items() if k != "sigma"},
+                                  sigma=kw.get("sigma"))
+
+
+@pytest.mark.parametrize("text", ["not = [toml", "[x]\nY = 1e9\n", "[x]\nY = 1e9\nnu = 0.3\n"
+                                  "rho = 1000\ncolour = 'red'\n", "[x]\nY = -1\nnu = 0.3\n"
+                                  "rho = 1000\n"])
+def test_load_materials_bad_file(tmp_path, text):
+    p = tmp_path / "m.toml"
+    p.write_text(text)
+    with pytest.raises(InputError):
+        load_materials(p)
+
+
+def test_save_then_load_round_trip(tmp_path):
+    m = NYLON.replace(name="lab", A=1e-5, A_stderr=1e-7)
+    p = save_materials(tmp_path / "m.toml", {"lab": m})
+    back = load_materials(p)["lab"]
+    assert (back.Y, back.nu, back.rho, back.A, back.A_stderr) == (m.Y, m.nu, m.rho, m.A,
+                                                                    m.A_stderr)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "x", "1.5"])
+def test_reproduce_bad_jobs(value, capsys):
+    code, out, err = cli(["reproduce", "--quick", "--only", "table1_materials", "--jobs",
+                          value], capsys)
+    assert_one_line(code, out, err, expect=2, names=["jobs"])
+
+
+@pytest.mark.parametrize("value", [0, -1, 1.5, True])
+def test_map_jobs_bad_jobs(value):
+    import sys
+
+    sys.path.insert(0, str(__import__("_contract").ROOT / "paper_figures"))
+    from _jobs import map_jobs
+
+    with pytest.raises(InputError, match="jobs"):
+        map_jobs(abs, [(1,), (2,)], jobs=value)
+
+
+@pytest.mark.parametrize("value", [0, -1, 1.5, "x", True])
+def test_advance_bad_threads(value):
+    from collide.dem import advance, chute_scene, initial_state, suggest_timestep
+
+    s = chute_scene(n_particles=10, length=1.0)
+    with pytest.raises(InputError, match="threads"):
+        advance(s, initial_state(s), 1, suggest_timestep(s), threads=value)
