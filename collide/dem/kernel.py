@@ -161,10 +161,115 @@ _effective_radius = numba.njit(contact.effective_radius, inline="always", cache=
 
 
 @numba.njit(inline="always")
-def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
-    """Forces of the listed pairs of spheres lo..hi-1, added into ``out`` (N, 3):
-    (fx, fy, torque). Returns (status, i, j, largest compression / smaller radius)."""
+def _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation):
+    """Sphere i, its total force (fx, fy) and torque ti known: the second kick of
+    this step, then (if ``drift``) :func:`_move` into the next. ``h = 0`` sets the
+    accelerations only (the initial state).
+
+    Returns (squared move since the list was built, the move's status: OK, TUNNEL,
+    NOT_FINITE or BELOW_BASE, whether the kicked velocity or spin is not finite)."""
+    a0 = fx * k.inv_m[i] + p.gx
+    a1 = fy * k.inv_m[i] + p.gy
+    vx = k.vel[i, 0] + h * a0
+    vy = k.vel[i, 1] + h * a1
+    al = 0.0
+    w = 0.0
+    if rotation:
+        al = ti * k.inv_I[i]
+        w = k.spin[i] + h * al
+    kick_bad = not (abs(vx) + abs(vy) + abs(w) < np.inf)
+    if not drift:
+        # the end of a call: only here are acc and ang stored (inside a call they
+        # live in accp and angp, so a step writes 24 bytes less per sphere)
+        k.acc[i, 0] = a0
+        k.acc[i, 1] = a1
+        k.vel[i, 0] = vx
+        k.vel[i, 1] = vy
+        if rotation:
+            k.ang[i] = al
+            k.spin[i] = w
+        return 0.0, OK, kick_bad
+    d2, why = _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation)
+    return d2, why, kick_bad
+
+
+@numba.njit(inline="always")
+def _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation):
+    """Sphere i at velocity (vx, vy), spin w and accelerations (a0, a1, al) of step n:
+    the first kick and drift of step n + 1 and the predicted velocities at its end.
+    Returns (squared move since the list was built, the move's status)."""
+    vx += h * a0
+    vy += h * a1
+    k.vel[i, 0] = vx
+    k.vel[i, 1] = vy
+    sx = p.dt * vx
+    sy = p.dt * vy
+    x = k.pos[i, 0] + sx
+    y = k.pos[i, 1] + sy
+    k.pos[i, 0] = x
+    k.pos[i, 1] = y
+    if use_vel:
+        # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
+        vp[i, 0] = vx + h * (2.0 * a0 - k.accp[i, 0])
+        vp[i, 1] = vy + h * (2.0 * a1 - k.accp[i, 1])
+        k.accp[i, 0] = a0
+        k.accp[i, 1] = a1
+    if rotation:
+        w += h * al
+        k.spin[i] = w
+        if use_vel:
+            wp[i] = w + h * (2.0 * al - k.angp[i])
+            k.angp[i] = al
+    ddx = x - k.ref[i, 0]
+    ddy = y - k.ref[i, 1]
+    why = OK
+    lim = p.max_overlap * k.radii[i]
+    if not (sx * sx + sy * sy <= lim * lim):  # also NaN
+        why = TUNNEL if np.isfinite(sx) and np.isfinite(sy) else NOT_FINITE
+    elif y < p.y_floor:
+        why = BELOW_BASE
+    return ddx * ddx + ddy * ddy, why
+
+
+@numba.njit(inline="always")
+def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
+    """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
+    (the first step of a call). Returns (largest squared move since the build, a
+    failing sphere or -1, its status)."""
+    d2max = 0.0
+    bad = -1
+    why = OK
+    for i in range(lo, hi):
+        d2, w = _move(k, p, i, k.vel[i, 0], k.vel[i, 1], k.spin[i] if rotation else 0.0,
+                      k.acc[i, 0], k.acc[i, 1], k.ang[i] if rotation else 0.0, vp, wp, h,
+                      use_vel, rotation)
+        if d2 > d2max:
+            d2max = d2
+        if w != OK and bad < 0:
+            bad = i
+            why = w
+    return d2max, bad, why
+
+
+@numba.njit(inline="always")
+def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, damping):
+    """One pass over rows lo..hi-1, the whole of a step for each sphere.
+
+    Row i's listed pairs (partners j > i) add their forces to i's sums and to
+    ``out[j]`` (N, 3: fx, fy, torque; a base partner's share is dropped); then i's
+    force is complete (rows after i list only partners > i), so i gets its kick
+    and drift (:func:`_finish`) at once: one pass through memory per step, and
+    every position a row reads is still that of this step. With ``store`` the
+    rows only add their sums into ``out[i]``, to be finished later (threads: a
+    partner of another strip's row waits for all strips, :func:`_finish_deferred`).
+
+    Returns (status, i, j, worst, d2max, move_bad, move_status, kick_bad): the
+    pair check (OVERLAP, the pair, the largest compression / smaller radius), the
+    largest squared move since the build, the first sphere whose move failed and
+    why, the first sphere whose kick is not finite (-1: none).
+    """
     use_vel = damping or friction
+    n = p.n
     pos = k.pos
     radii = k.radii
     start = k.start
@@ -173,6 +278,10 @@ def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
     worst = 0.0
     bad_i = -1
     bad_j = -1
+    d2max = 0.0
+    mbad = -1
+    mwhy = OK
+    kbad = -1
     for i in range(lo, hi):
         x_i = pos[i, 0]
         y_i = pos[i, 1]
@@ -223,6 +332,7 @@ def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
                 fn = _normal_force(comp, 0.0, kappa, 0.0)
             gx = -fn * nx
             gy = -fn * ny
+            tj = 0.0
             if friction:
                 vt = -dvx * ny + dvy * nx
                 if rotation:
@@ -236,136 +346,34 @@ def _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
                 gy += ft * nx
                 if rotation:
                     ti += ai * ft
-                    out[j, 2] += aj * ft
+                    tj = aj * ft
             fx += gx
             fy += gy
-            out[j, 0] -= gx
-            out[j, 1] -= gy
-        out[i, 0] += fx
-        out[i, 1] += fy
-        out[i, 2] += ti
-    return status, bad_i, bad_j, worst
-
-
-@numba.njit(inline="always")
-def _kick_drift(k, p, lo, hi, forces, vp, wp, h, kick, use_vel, rotation):
-    """For spheres lo..hi-1: the second kick of the last step (if ``kick``: the
-    accelerations from ``forces`` (N, 3): fx, fy, torque),
-    then the first kick, drift and velocity prediction of the next.
-
-    Returns (largest squared move since the build, a failing sphere or -1, its status,
-    a sphere whose kicked velocity or spin is not finite or -1)."""
-    pos, vel, acc, accp = k.pos, k.vel, k.acc, k.accp
-    dt = p.dt
-    d2max = 0.0
-    bad = -1
-    why = OK
-    kbad = -1
-    for i in range(lo, hi):
-        if kick:
-            f0 = forces[i, 0]
-            f1 = forces[i, 1]
-            f2 = forces[i, 2]
-            a0 = f0 * k.inv_m[i] + p.gx
-            a1 = f1 * k.inv_m[i] + p.gy
-            acc[i, 0] = a0
-            acc[i, 1] = a1
-            vel[i, 0] += h * a0
-            vel[i, 1] += h * a1
-            if rotation:
-                k.ang[i] = f2 * k.inv_I[i]
-                k.spin[i] += h * k.ang[i]
-            if rotation and not abs(k.spin[i]) < np.inf and kbad < 0:
-                kbad = i  # (a non-finite velocity shows in the drift below)
-        vx = vel[i, 0] + h * acc[i, 0]
-        vy = vel[i, 1] + h * acc[i, 1]
-        vel[i, 0] = vx
-        vel[i, 1] = vy
-        sx = dt * vx
-        sy = dt * vy
-        pos[i, 0] += sx
-        pos[i, 1] += sy
-        if use_vel:
-            # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
-            vp[i, 0] = vx + h * (2.0 * acc[i, 0] - accp[i, 0])
-            vp[i, 1] = vy + h * (2.0 * acc[i, 1] - accp[i, 1])
-            accp[i, 0] = acc[i, 0]
-            accp[i, 1] = acc[i, 1]
-        if rotation:
-            wh = k.spin[i] + h * k.ang[i]
-            k.spin[i] = wh
-            if use_vel:
-                wp[i] = wh + h * (2.0 * k.ang[i] - k.angp[i])
-                k.angp[i] = k.ang[i]
-        ddx = pos[i, 0] - k.ref[i, 0]
-        ddy = pos[i, 1] - k.ref[i, 1]
-        d2 = ddx * ddx + ddy * ddy
+            if j < n:  # (the base is fixed)
+                out[j, 0] -= gx
+                out[j, 1] -= gy
+                if rotation:
+                    out[j, 2] += tj
+        if store:
+            out[i, 0] += fx
+            out[i, 1] += fy
+            out[i, 2] += ti
+            continue
+        fx += out[i, 0]
+        fy += out[i, 1]
+        ti += out[i, 2]
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+        out[i, 2] = 0.0
+        d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
         if d2 > d2max:
             d2max = d2
-        lim = p.max_overlap * k.radii[i]
-        if not (sx * sx + sy * sy <= lim * lim):  # also NaN
-            if bad < 0:
-                bad = i
-                why = TUNNEL if np.isfinite(sx) and np.isfinite(sy) else NOT_FINITE
-        elif pos[i, 1] < p.y_floor and bad < 0:
-            bad = i
-            why = BELOW_BASE
-    return d2max, bad, why, kbad
-
-
-@numba.njit(inline="always")
-def _kick(k, p, lo, hi, forces, h, rotation):
-    """The second kick alone (the last step of a call); returns a sphere with a
-    non-finite velocity or spin, or -1."""
-    bad = -1
-    for i in range(lo, hi):
-        f0 = forces[i, 0]
-        f1 = forces[i, 1]
-        f2 = forces[i, 2]
-        a0 = f0 * k.inv_m[i] + p.gx
-        a1 = f1 * k.inv_m[i] + p.gy
-        k.acc[i, 0] = a0
-        k.acc[i, 1] = a1
-        k.vel[i, 0] += h * a0
-        k.vel[i, 1] += h * a1
-        if rotation:
-            k.ang[i] = f2 * k.inv_I[i]
-            k.spin[i] += h * k.ang[i]
-        if not (abs(k.vel[i, 0]) + abs(k.vel[i, 1]) + abs(k.spin[i]) < np.inf) and bad < 0:
-            bad = i
-    return bad
-
-
-# parfor regions call these as opaque functions (the bodies inlined into prange gave
-# wrong forces with numba 0.68); each one works on one strip
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping):
-    out[:, :] = 0.0
-    return _pair_forces(k, p, lo, hi, nbr, vp, wp, out, friction, rotation, damping)
-
-
-@numba.njit(inline="always")
-def _sum_strip(acc_f, lo, hi):
-    """acc_f[0, lo:hi] = acc_f[0, lo:hi] + acc_f[1, lo:hi] + ..., in that order."""
-    for i in range(lo, hi):
-        for c in range(3):
-            tot = acc_f[0, i, c]
-            for u in range(1, acc_f.shape[0]):
-                tot += acc_f[u, i, c]
-            acc_f[0, i, c] = tot
-
-
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip_kick_drift(k, p, lo, hi, acc_f, vp, wp, h, kick, use_vel, rotation):
-    if kick:
-        _sum_strip(acc_f, lo, hi)
-    return _kick_drift(k, p, lo, hi, acc_f[0], vp, wp, h, kick, use_vel, rotation)
-
-
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip_kick(k, p, lo, hi, acc_f, h, rotation):
-    _sum_strip(acc_f, lo, hi)
-    return _kick(k, p, lo, hi, acc_f[0], h, rotation)
+        if why != OK and mbad < 0:
+            mbad = i
+            mwhy = why
+        if kb and kbad < 0:
+            kbad = i
+    return status, bad_i, bad_j, worst, d2max, mbad, mwhy, kbad
 
 
 @numba.njit(inline="always")
@@ -380,7 +388,7 @@ def _rebuild(k, p, nbr, vp, wp):
                                  nbr, True)
         if count <= nbr.size:
             break
-        nbr = np.empty(int(1.25 * count) + 16, dtype=np.int64)
+        nbr = np.empty(int(1.25 * count) + 16, dtype=nbr.dtype)
     # the list was built for the new order: move every per-sphere array with it
     for a in (k.pos, k.vel, k.acc, k.accp, vp):
         tmp = a[:n].copy()
@@ -400,72 +408,6 @@ def _rebuild(k, p, nbr, vp, wp):
 
 
 @numba.njit(inline="always")
-def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
-    """The serial stepping loop (see :func:`make_advance`)."""
-    use_vel = damping or friction
-    n = p.n
-    N = k.pos.shape[0]
-    h = 0.5 * p.dt
-    vp = np.zeros((N, 2))
-    wp = np.zeros(N)
-    forces = np.zeros((N, 3))  # fx, fy, torque
-    lim2 = (0.5 * p.skin) ** 2
-    n_builds = 0
-    status = OK
-    bad_i = -1
-    bad_j = -1
-    worst = 0.0
-    max_disp = 0.0
-    done = 0
-    need = not built
-    for step in range(0 if nsteps == 0 else 1, nsteps + 1):
-        if step > 0:
-            # the second kick of the step before (none on the first: acc is given),
-            # then the first kick, drift and prediction of this one
-            d2max, bad, why, kbad = _kick_drift(k, p, 0, n, forces, vp, wp, h, step > 1,
-                                                use_vel, rotation)
-            if kbad >= 0:
-                status = NOT_FINITE
-                bad_i = kbad
-                done = step - 1
-                break
-            if bad >= 0:
-                status = why
-                bad_i = bad
-                done = step
-                break
-            if d2max > max_disp and not need:
-                max_disp = d2max
-            need = need or d2max > lim2
-        # neighbour list: rebuilt before any sphere has moved skin/2
-        if need:
-            nbr = _rebuild(k, p, nbr, vp, wp)
-            n_builds += 1
-            need = False
-        if step == 0 and use_vel:  # the forces of the given state
-            _copy_velocities(k, vp, wp, n, rotation)
-        # forces at the new positions and predicted velocities
-        forces[:, :] = 0.0
-        st, bi, bj, wv = _pair_forces(k, p, 0, n, nbr, vp, wp, forces, friction, rotation,
-                                      damping)
-        if wv > worst:
-            worst = wv
-        if st != OK:
-            status, bad_i, bad_j = st, bi, bj
-            done = step
-            break
-        done = step
-    if status == OK:
-        # the second kick of the last step (nsteps = 0: the given state's
-        # accelerations, without a kick)
-        kbad = _kick(k, p, 0, n, forces, h if nsteps > 0 else 0.0, rotation)
-        if kbad >= 0:
-            status = NOT_FINITE
-            bad_i = kbad
-    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
-
-
-@numba.njit(inline="always")
 def _copy_velocities(k, vp, wp, n, rotation):
     for i in range(n):
         vp[i, 0] = k.vel[i, 0]
@@ -475,99 +417,251 @@ def _copy_velocities(k, vp, wp, n, rotation):
 
 
 @numba.njit(inline="always")
-def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
-    """The stepping loop over ``threads`` strips (see :func:`make_advance`)."""
+def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
+    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
     use_vel = damping or friction
     n = p.n
     N = k.pos.shape[0]
-    h = 0.5 * p.dt
-    T = threads
+    h = 0.5 * p.dt if nsteps > 0 else 0.0
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
-    forces = np.zeros((T, N, 3))  # T accumulators (one per strip), summed in order
-    bounds = np.empty(T + 1, dtype=np.int64)
-    for t in range(T + 1):
-        bounds[t] = (t * n) // T
-    st_t = np.zeros(T, dtype=np.int64)
-    bi_t = np.zeros(T, dtype=np.int64)
-    bj_t = np.zeros(T, dtype=np.int64)
-    kb_t = np.zeros(T, dtype=np.int64)
-    wv_t = np.zeros(T)
-    d2_t = np.zeros(T)
+    forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
+    max_disp = 0.0
+    worst = 0.0
+    need = not built
+    if nsteps > 0:
+        # the first kick, drift and prediction of step 1 (the state's accelerations)
+        d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
+        if bad >= 0:
+            return why, 1, 0, nbr, 0.0, bad, -1, 0.0
+        if not need:
+            max_disp = d2max
+        need = need or d2max > lim2
     status = OK
     bad_i = -1
     bad_j = -1
-    worst = 0.0
-    max_disp = 0.0
     done = 0
-    need = not built
-    for step in range(0 if nsteps == 0 else 1, nsteps + 1):
-        if step > 0:
-            # the second kick of the step before (none on the first: acc is given),
-            # then the first kick, drift and prediction of this one
-            kick = step > 1
-            for t in numba.prange(T):
-                d2_t[t], bi_t[t], st_t[t], kb_t[t] = _strip_kick_drift(
-                    k, p, bounds[t], bounds[t + 1], forces, vp, wp, h, kick, use_vel, rotation)
-            d2max, bad, why, kbad = 0.0, -1, OK, -1
-            for t in range(T):
-                d2max = max(d2max, d2_t[t])
-                if bad < 0 and bi_t[t] >= 0:
-                    bad, why = bi_t[t], st_t[t]
-                if kbad < 0 and kb_t[t] >= 0:
-                    kbad = kb_t[t]
-            if kbad >= 0:
-                status = NOT_FINITE
-                bad_i = kbad
-                done = step - 1
-                break
-            if bad >= 0:
-                status = why
-                bad_i = bad
-                done = step
-                break
-            if d2max > max_disp and not need:
-                max_disp = d2max
-            need = need or d2max > lim2
-        # neighbour list: rebuilt before any sphere has moved skin/2
+    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
+        # the list is rebuilt before any sphere has moved skin/2
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
-            need = False
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
-        # forces at the new positions and predicted velocities
-        for t in numba.prange(T):
-            st_t[t], bi_t[t], bj_t[t], wv_t[t] = _strip_forces(
-                k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], friction, rotation,
-                damping)
-        st, bi, bj, wv = OK, -1, -1, 0.0
-        for t in range(T):
-            wv = max(wv, wv_t[t])
-            if st == OK and st_t[t] != OK:
-                st, bi, bj = st_t[t], bi_t[t], bj_t[t]
-        if wv > worst:
-            worst = wv
+        drift = step < nsteps
+        st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
+            k, p, 0, n, nbr, vp, wp, forces, h, drift, False, friction, rotation, damping)
+        worst = max(worst, wv)
+        done = step
         if st != OK:
             status, bad_i, bad_j = st, bi, bj
-            done = step
             break
-        done = step
-    if status == OK:
-        # the second kick of the last step done (nsteps = 0: the given state's
-        # accelerations, without a kick)
-        hk = h if nsteps > 0 else 0.0
-        for t in numba.prange(T):
-            kb_t[t] = _strip_kick(k, p, bounds[t], bounds[t + 1], forces, hk, rotation)
-        kbad = -1
-        for t in range(T):
-            if kbad < 0 and kb_t[t] >= 0:
-                kbad = kb_t[t]
         if kbad >= 0:
-            status = NOT_FINITE
-            bad_i = kbad
+            status, bad_i = NOT_FINITE, kbad
+            break
+        if mbad >= 0:  # the move into the next step failed
+            status, bad_i, done = mwhy, mbad, step + 1
+            break
+        if need:
+            need = False
+        elif d2max > max_disp:
+            max_disp = d2max
+        need = d2max > lim2
+    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
+
+
+# --- threads ---------------------------------------------------------------------------
+@numba.njit(inline="always")
+def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
+    """Mark the spheres that are partners of a row of another strip (``defer``) and
+    list them by strip (``rows[rows_start[t]:rows_start[t + 1]]``, in row order)."""
+    n = p.n
+    T = bounds.size - 1
+    defer[:] = False
+    t = 0
+    for i in range(n):
+        while i >= bounds[t + 1]:
+            t += 1
+        for m in range(k.start[i], k.start[i + 1]):
+            j = nbr[m]
+            if j < n and j >= bounds[t + 1]:
+                defer[j] = True
+    c = 0
+    t = 0
+    rows_start[0] = 0
+    for i in range(n):
+        while i >= bounds[t + 1]:
+            t += 1
+            rows_start[t] = c
+        if defer[i]:
+            rows[c] = i
+            c += 1
+    while t < T:
+        t += 1
+        rows_start[t] = c
+
+
+@numba.njit(inline="always")
+def _merge(a, b):
+    """Two results of :func:`_sweep` as one (the first failure, the largest values)."""
+    first = a[0] != OK or b[0] == OK
+    return ((a[0], a[1], a[2]) if first else (b[0], b[1], b[2])) + (
+        max(a[3], b[3]), max(a[4], b[4])) + (
+        (a[5], a[6]) if a[5] >= 0 or b[5] < 0 else (b[5], b[6])) + (
+        a[7] if a[7] >= 0 else b[7],)
+
+
+@numba.njit(inline="always")
+def _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping):
+    """:func:`_sweep` of rows lo..hi-1 whose deferred rows ``rows`` (sorted) only store
+    their sums."""
+    res = (OK, -1, -1, 0.0, 0.0, -1, OK, -1)
+    a = lo
+    for d in rows:
+        res = _merge(res, _sweep(k, p, a, d, nbr, vp, wp, out, h, drift, False, friction,
+                                 rotation, damping))
+        res = _merge(res, _sweep(k, p, d, d + 1, nbr, vp, wp, out, h, drift, True, friction,
+                                 rotation, damping))
+        a = d + 1
+    return _merge(res, _sweep(k, p, a, hi, nbr, vp, wp, out, h, drift, False, friction,
+                              rotation, damping))
+
+
+@numba.njit(inline="always")
+def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
+    """Finish the deferred spheres ``rows``: their force is the sum of every strip's
+    accumulator, in strip order (bit-reproducible). Returns (d2max, move_bad,
+    move_status, kick_bad) as :func:`_sweep`."""
+    d2max = 0.0
+    mbad = -1
+    mwhy = OK
+    kbad = -1
+    T = forces.shape[0]
+    for i in rows:
+        fx = fy = ti = 0.0
+        for u in range(T):
+            fx += forces[u, i, 0]
+            fy += forces[u, i, 1]
+            ti += forces[u, i, 2]
+            forces[u, i, 0] = 0.0
+            forces[u, i, 1] = 0.0
+            forces[u, i, 2] = 0.0
+        d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
+        if d2 > d2max:
+            d2max = d2
+        if why != OK and mbad < 0:
+            mbad = i
+            mwhy = why
+        if kb and kbad < 0:
+            kbad = i
+    return d2max, mbad, mwhy, kbad
+
+
+# the parallel region calls these as opaque functions (bodies inlined into prange gave
+# wrong forces with numba 0.68); each works on one strip
+@numba.njit(cache=True, fastmath=_FASTMATH)
+def _strip_sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping):
+    # compiled per value of the flags, so that unused terms are removed (+30 %)
+    numba.literally(friction)
+    numba.literally(rotation)
+    numba.literally(damping)
+    return _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping)
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH)
+def _strip_finish(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
+    numba.literally(use_vel)
+    numba.literally(rotation)
+    return _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation)
+
+
+@numba.njit(inline="always")
+def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
+    """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
+    one parallel :func:`_sweep` of the strips, then a parallel finish of the
+    deferred spheres (those partnered across strips)."""
+    use_vel = damping or friction
+    n = p.n
+    N = k.pos.shape[0]
+    h = 0.5 * p.dt if nsteps > 0 else 0.0
+    T = threads
+    vp = np.zeros((N, 2))
+    wp = np.zeros(N)
+    forces = np.zeros((T, N, 3))  # one accumulator per strip
+    bounds = np.empty(T + 1, dtype=np.int64)
+    for t in range(T + 1):
+        bounds[t] = (t * n) // T
+    defer = np.zeros(n, dtype=np.bool_)
+    rows = np.empty(n, dtype=np.int64)
+    rows_start = np.zeros(T + 1, dtype=np.int64)
+    res = np.zeros((T, 8))  # per strip: the results of _sweep and _finish_deferred
+    lim2 = (0.5 * p.skin) ** 2
+    n_builds = 0
+    max_disp = 0.0
+    worst = 0.0
+    need = not built
+    if nsteps > 0:
+        d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
+        if bad >= 0:
+            return why, 1, 0, nbr, 0.0, bad, -1, 0.0
+        if not need:
+            max_disp = d2max
+        need = need or d2max > lim2
+    if not need:
+        _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
+    status = OK
+    bad_i = -1
+    bad_j = -1
+    done = 0
+    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
+        if need:
+            nbr = _rebuild(k, p, nbr, vp, wp)
+            n_builds += 1
+            _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
+        if step == 0 and use_vel:
+            _copy_velocities(k, vp, wp, n, rotation)
+        drift = step < nsteps
+        for t in numba.prange(T):
+            st, bi, bj, wv, d2, mb, mw, kb = _strip_sweep(
+                k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], h, drift,
+                rows[rows_start[t]:rows_start[t + 1]], friction, rotation, damping)
+            res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
+            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
+        for t in numba.prange(T):
+            d2, mb, mw, kb = _strip_finish(k, p, rows[rows_start[t]:rows_start[t + 1]],
+                                           forces, vp, wp, h, drift, use_vel, rotation)
+            res[t, 4] = max(res[t, 4], d2)
+            if res[t, 5] < 0 and mb >= 0:
+                res[t, 5], res[t, 6] = mb, mw
+            if res[t, 7] < 0 and kb >= 0:
+                res[t, 7] = kb
+        st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
+        for t in range(T):
+            worst = max(worst, res[t, 3])
+            d2max = max(d2max, res[t, 4])
+            if st == OK and res[t, 0] != OK:
+                st, bi, bj = int(res[t, 0]), int(res[t, 1]), int(res[t, 2])
+            if mbad < 0 and res[t, 5] >= 0:
+                mbad, mwhy = int(res[t, 5]), int(res[t, 6])
+            if kbad < 0 and res[t, 7] >= 0:
+                kbad = int(res[t, 7])
+        done = step
+        if st != OK:
+            status, bad_i, bad_j = st, bi, bj
+            break
+        if kbad >= 0:
+            status, bad_i = NOT_FINITE, kbad
+            break
+        if mbad >= 0:
+            status, bad_i, done = mwhy, mbad, step + 1
+            break
+        if need:
+            need = False
+        elif d2max > max_disp:
+            max_disp = d2max
+        need = d2max > lim2
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
 

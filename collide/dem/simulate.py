@@ -152,6 +152,9 @@ class State:
 SPHERE_FIELDS = ("positions", "velocities", "spins", "accelerations", "angular_accelerations",
                  "previous_accelerations", "previous_angular_accelerations")
 _KERNEL_NAMES = ("pos", "vel", "spin", "acc", "ang", "accp", "angp")
+#: the kernel's list indices: 4 bytes (the list is read every step; the State keeps int64)
+_LIST_INT = np.int32
+_MAX_SPHERES = 2**31 // 32  # (a dense 2D pack lists about 2-6 partners per sphere)
 
 
 @dataclass(frozen=True, eq=False)
@@ -201,20 +204,23 @@ def params(scene: Scene, dt: float) -> Params:
 def _kernel(scene, arrays, state, capacity=None):
     """The kernel record of a state (list order if it has a list) and the list storage."""
     n = scene.n
+    if n + scene.n_base > _MAX_SPHERES:
+        raise InputError(f"n = {n + scene.n_base} spheres is invalid: the kernel's 32-bit "
+                         f"neighbour list takes at most {_MAX_SPHERES}")
     if state.has_list and state.list_skin == scene.skin:
         order = state.order.copy()
-        start = state.list_start.copy()
+        start = state.list_start.astype(_LIST_INT)
         ref = state.list_reference.copy()
         cap = max(int(capacity or 0), int(1.25 * state.list_index.size) + 16)
-        nbr = np.empty(cap, dtype=np.int64)
+        nbr = np.empty(cap, dtype=_LIST_INT)
         nbr[:state.list_index.size] = state.list_index
         built = True
     else:
         order = np.arange(n)
-        start = np.zeros(n + 1, dtype=np.int64)
+        start = np.zeros(n + 1, dtype=_LIST_INT)
         ref = np.zeros((n, 2))
         nbr = np.empty(int(capacity) if capacity else 8 * (n + scene.n_base) + 16,
-                       dtype=np.int64)
+                       dtype=_LIST_INT)
         built = False
     mob = {name: np.ascontiguousarray(getattr(state, f)[order])
            for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS)}
