@@ -24,11 +24,18 @@ the same number of steps at the same dt:
   sort`` every 100 and 1000 steps, and ``newton on``/``off``, and keeps the
   fastest for the timed rounds (printed and in the JSON).
 
-Threads use numba's workqueue layer unless ``NUMBA_THREADING_LAYER`` says otherwise
-(OpenMP's spin-waiting costs about 4x the CPU time on a loaded machine). Under load the
-wall-clock speed-up of threads measures the scheduler more than the kernel: the CPU
-time of the threaded run against the serial one (its parallel efficiency) is printed
-too.
+Threads use numba's default threading layer (OpenMP here; ``NUMBA_THREADING_LAYER``
+overrides it, and the layer used is in the JSON). Measured on an idle machine at
+N = 64 000: OpenMP 1.5x over serial, workqueue 1.0x (its threads sleep between the two
+parallel regions of every step and take longer to wake than the region lasts). Under
+load OpenMP's spin-waiting costs CPU time, so the CPU time of the threaded run against
+the serial one (its parallel efficiency) is printed too.
+
+Memory. Before timing, a STREAM-like triad (a = b + 1.5 c) measures the bandwidth of
+one core and of two threads for working sets of 6, 96 and 384 MB (into the JSON): the
+kernel's step streams its per-sphere arrays once, so where they outgrow the caches its
+rate is bounded by bytes per sphere-step over this bandwidth, and two threads gain only
+as much as the bandwidth does.
 
 Rounds are interleaved (collide serial, collide threads, LAMMPS, then again), and
 the median of ``--repeats`` rounds counts. Speeds are mobile-sphere steps per CPU
@@ -51,14 +58,10 @@ import tempfile
 import time
 from pathlib import Path
 
-# numba's OpenMP layer spin-waits at every barrier: on a shared, oversubscribed machine
-# the threads burn about 4x the serial CPU time waiting for a descheduled partner
-# (measured at N = 64 000, load 13 on 2 cores); the workqueue layer's threads sleep.
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+import numba
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from collide.dem import advance, chute_scene, initial_state, suggest_timestep  # noqa: E402
+from collide.dem import advance, chute_scene, initial_state, suggest_timestep
 
 _COMPILE_SNIPPET = """
 import time
@@ -97,6 +100,42 @@ def compile_times() -> dict:
             out[label] = {"import_s": setup, "first_step_s": first,
                           "process_cpu_s": (r1.ru_utime - r0.ru_utime)
                           + (r1.ru_stime - r0.ru_stime)}
+    return out
+
+
+@numba.njit(parallel=True, cache=True)
+def _triad_threads(a, b, c, reps):
+    n = a.size
+    for _ in range(reps):
+        for t in numba.prange(2):
+            for i in range(t * n // 2, (t + 1) * n // 2):
+                a[i] = b[i] + 1.5 * c[i]
+
+
+@numba.njit(cache=True)
+def _triad(a, b, c, reps):
+    for _ in range(reps):
+        for i in range(a.size):
+            a[i] = b[i] + 1.5 * c[i]
+
+
+def bandwidth() -> list[dict]:
+    """Triad bandwidth [GB/s] (24 bytes per element), one core and two threads, for
+    working sets of 6, 96 and 384 MB (medians of 3)."""
+    out = []
+    for n in (256_000, 4_000_000, 16_000_000):
+        a, b, c = np.zeros(n), np.ones(n), np.ones(n)
+        reps = max(1, int(2e8 // n))
+        _triad(a, b, c, 1)
+        _triad_threads(a, b, c, 1)
+        one, two = [], []
+        for _ in range(3):
+            for f, acc in ((_triad, one), (_triad_threads, two)):
+                t0 = time.perf_counter()
+                f(a, b, c, reps)
+                acc.append(24e-9 * n * reps / (time.perf_counter() - t0))
+        out.append({"megabytes": 24 * n / 1e6, "one_core_GBps": float(np.median(one)),
+                    "two_threads_GBps": float(np.median(two))})
     return out
 
 
@@ -209,9 +248,15 @@ def main(argv=None):
 
     use_lammps = not args.no_lammps and find_lmp() is not None
     results = {"omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
-               "numba_threading_layer": os.environ.get("NUMBA_THREADING_LAYER"),
+               "numba_threading_layer_env": os.environ.get("NUMBA_THREADING_LAYER"),
                "load_before": loadavg(),
                "cpus": os.cpu_count(), "sizes": []}
+    results["bandwidth"] = bw = bandwidth()
+    results["numba_threading_layer"] = numba.threading_layer()
+    print("triad bandwidth, GB/s (one core / two threads, layer "
+          f"{results['numba_threading_layer']}): " + ", ".join(
+              f"{r['megabytes']:.0f} MB {r['one_core_GBps']:.1f}/{r['two_threads_GBps']:.1f}"
+              for r in bw), flush=True)
     if not args.no_compile:
         results["compile"] = c = compile_times()
         for k in ("cold", "cached"):
@@ -221,7 +266,7 @@ def main(argv=None):
                   flush=True)
     base, dt = settled_base(args.settle)
     print(f"settled 1000-sphere chute, dt = {dt:.4g} s; load {loadavg()}", flush=True)
-    hdr = (f"{'N':>8} {'steps':>6} | {'collide':>9} {'LAMMPS':>9} {'ratio':>6} | "
+    hdr = (f"{'N':>8} {'steps':>6} | {'collide':>9} {'/N=1e3':>6} {'LAMMPS':>9} {'ratio':>6} | "
            f"{'threads':>9} {'wall x':>6} {'cpu':>9} | bytes/sphere")
     print("mobile-sphere steps per CPU second (medians); threads: per wall second, "
           "speed-up over serial wall, per CPU second\n" + hdr, flush=True)
@@ -261,7 +306,10 @@ def main(argv=None):
             row.update(collide_cpu_s=ser_cpu, collide_wall_s=ser_wall,
                        collide_rate_cpu=rate(ser_cpu), collide_rate_wall=rate(ser_wall),
                        collide_cpu_s_all=[c for _, c in serial])
-            line = f"{scene.n:>8} {steps:>6} | {rate(ser_cpu):>9.3g} "
+            first = results["sizes"][0]["collide_rate_cpu"] if results["sizes"] else rate(ser_cpu)
+            row["collide_rate_vs_first"] = rate(ser_cpu) / first
+            line = (f"{scene.n:>8} {steps:>6} | {rate(ser_cpu):>9.3g} "
+                    f"{row['collide_rate_vs_first']:>6.2f} ")
             if lam:
                 lam_cpu = float(np.median([c for _, c in lam]))
                 row.update(lammps_cpu_s=lam_cpu, lammps_rate_cpu=rate(lam_cpu),

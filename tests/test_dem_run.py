@@ -52,6 +52,29 @@ def test_run_writes_folder_and_resume_is_exact(small, tmp_path):
     np.testing.assert_array_equal(fr.positions, whole.frames.positions)
 
 
+def test_thinned_frames_and_threads(small, tmp_path):
+    """frame_every keeps every k-th output's frame (from t = 0) and every series row,
+    also across a resume; threads = 2 gives the serial run's series to rounding."""
+    whole = run(small, progress=False)
+    out = tmp_path / "thin"
+    run(small, 0.03, out=out, progress=False, frame_every=2)
+    thin = run(small, out=out, progress=False, frame_every=2)
+    np.testing.assert_array_equal(load_series(out)["t"], whole.series["t"])
+    fr = load_frames(out)
+    np.testing.assert_array_equal(fr.times, whole.frames.times[::2])
+    np.testing.assert_array_equal(fr.positions, whole.frames.positions[::2])
+    _same_state(thin.state, whole.state)
+    par = run(small, progress=False, threads=2)
+    # different summation order only: a few ulps per step, over 3000 steps of a dense pack
+    np.testing.assert_allclose(par.state.positions, whole.state.positions, rtol=0,
+                               atol=1e-9 * small.radii.mean())
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="frame_every"):
+            run(small, progress=False, frame_every=bad)
+        with pytest.raises(ValueError, match="threads"):
+            run(small, progress=False, threads=bad)
+
+
 def test_interrupted_run_loses_at_most_one_checkpoint(small, tmp_path, monkeypatch):
     whole = run(small, progress=False)
     out = tmp_path / "r"

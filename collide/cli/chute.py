@@ -26,11 +26,16 @@ def register(sub):
                         "a folder with a checkpoint resumes")
     p.add_argument("--dt", type=float, default=None,
                    help="time step [s] of the run as simulated (the scaled system's own "
-                        "time); default: the largest step <= tau_c/50 that divides the output "
-                        "interval")
+                        "time); default: the largest step <= suggest_timestep (tau_c/38, a "
+                        "1e-4 error in e) that divides the output interval")
     p.add_argument("--force", action="store_true",
                    help="with --dt: run even if dt > tau_c/20 (the run is still watched: a "
                         "failure check stops it, exit 3)")
+    p.add_argument("--frame-every", type=int, default=1,
+                   help="keep a frame at every K-th output only (default 1; a frame takes 40 "
+                        "bytes per sphere)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="threads of the DEM kernel (default 1, serial)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
@@ -63,7 +68,8 @@ def run(args):
     # dt = None: suggest_timestep on the scaled scene (safe for naive scaling too)
     scene = scene.replace(dt=None, name=f"chute alpha={alpha:g}{' naive' if args.naive else ''}")
     out = args.out if args.out is not None else f"runs/chute_a{alpha:g}{'_naive' if args.naive else ''}_n{args.particles}"
-    result = run_scene(scene, out=out, dt=dt, force=args.force, progress=not args.no_progress)
+    result = run_scene(scene, out=out, dt=dt, force=args.force, progress=not args.no_progress,
+                       frame_every=args.frame_every, threads=args.threads)
     info = summary(result)
     info.update(alpha=alpha, naive=bool(args.naive), time_factor=math.sqrt(alpha),
                 original_duration=duration)

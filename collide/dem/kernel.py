@@ -56,6 +56,16 @@ sort``, jax-md's ``sort_map``), so that spheres near in space are near in memory
 one :class:`Params` record. ``nsteps = 0`` only builds the list and evaluates the
 forces (the initial state).
 
+One pass per step (:func:`_sweep`). The half list gives row i only partners j > i,
+so once row i's pairs are done its force is complete: the pass adds row i's pair
+forces into i's sums and into ``out[j]``, then at once gives i its second kick and
+the first kick, drift and velocity prediction of the next step. Every position and
+predicted velocity a row reads (rows > i) is still that of this step. So a step
+reads and writes each sphere's data once: for large N the kernel streams its arrays
+(bytes per sphere-step over the memory bandwidth bound the rate, see
+benchmarks/dem_throughput.py). Inside a call ``acc`` and ``ang`` live in ``accp``
+and ``angp``; they are stored at the end of the call.
+
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
 before the overlap check sees it: tunnelling), a centre below the lowest base centre
@@ -63,10 +73,14 @@ before the overlap check sees it: tunnelling), a centre below the lowest base ce
 radius. The kernel stops at the first and reports it; moves beyond the skin are no
 failure (the list is rebuilt before the forces).
 
-Threads. ``threads >= 2`` splits the spheres into that many contiguous strips of the
-list order (columns of cells, so strips are slabs of the chute); each thread adds its
-pairs' forces into its own accumulator, and a second parallel loop sums the
-accumulators in a fixed order. No races, and the result is bit-identical from run to
+Threads. ``threads >= 2`` splits the rows into that many contiguous strips of the
+list order (columns of cells, so strips are slabs of the chute). A sphere that is a
+partner of another strip's row is *deferred* (a few per strip boundary, marked at
+each build, :func:`_mark_deferred`): its sums wait in its strip's accumulator. Each
+thread runs the one-pass sweep over its strip with its own accumulator, leaving the
+deferred spheres unmoved (so every position another strip reads is still this
+step's); then a second parallel loop finishes the deferred spheres, summing the
+accumulators in strip order. No races, and the result is bit-identical from run to
 run for a fixed thread count (it differs from the serial kernel at rounding).
 """
 

@@ -182,7 +182,8 @@ def _interrupted(exc):
 
 def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | None = None,
         force: bool = False, progress: bool = True, resume: bool = True,
-        steady_window: float | None = None) -> RunResult:
+        steady_window: float | None = None, frame_every: int = 1,
+        threads: int = 1) -> RunResult:
     """Run a scene to simulated time ``duration``, writing a resumable results folder.
 
     Parameters
@@ -212,6 +213,14 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     steady_window : float, optional
         Window of the kinetic-energy steady-state test [s], > 0; default the last
         quarter of the duration (at least three outputs).
+    frame_every : int
+        Keep a frame (positions, velocities, spins: 40 bytes per sphere) at every
+        ``frame_every``-th output only, counted from t = 0 (the series keeps every
+        output). For large runs: a million spheres take 40 MB a frame.
+    threads : int
+        Threads of the kernel (:func:`advance`; 1, the default, is serial: two
+        threads gained 1.1-1.5x on this project's 2-core machine, see
+        benchmarks/README.md). Results differ from serial at rounding only.
 
     Returns
     -------
@@ -244,6 +253,9 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
                                                                      steady_window))
     if dt is not None:
         dt = check.positive("dt", check.number("dt", dt))
+    for name, value in (("frame_every", frame_every), ("threads", threads)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise InputError(f"{name} = {value!r} is invalid: must be an integer >= 1")
     auto = dt is None and scene.dt is None
     dt = resolve_timestep(scene, dt, force=force)
     accepted = (dt,)  # steps a checkpoint may have been made with
@@ -253,12 +265,15 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     _grid(scene, duration, dt)  # refuse a run that cannot end before touching the folder
     folder = None if out is None else ResultsFolder(out)
     if folder is None:
-        return _run(scene, duration, dt, None, resume, progress, steady_window, accepted)
+        return _run(scene, duration, dt, None, resume, progress, steady_window, accepted,
+                    int(frame_every), int(threads))
     with folder.lock():
-        return _run(scene, duration, dt, folder, resume, progress, steady_window, accepted)
+        return _run(scene, duration, dt, folder, resume, progress, steady_window, accepted,
+                    int(frame_every), int(threads))
 
 
-def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted):
+def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted, frame_every,
+         threads):
     arrays = Arrays.of(scene)
     masses = contact.sphere_mass(scene.material.rho, scene.radii)
     bin_width = 0.2 * float(np.mean(scene.radii))
@@ -302,20 +317,23 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted)
 
     bar = _progress_bar(scene, total_steps, state.step, dt) if progress else None
     stats, cap, wall, steps0 = {}, None, 0.0, state.step
-    advance(scene, state, 0, dt, arrays=arrays)  # compile or load the kernel outside the clock
+    # compile or load the kernel outside the clock
+    advance(scene, state, 0, dt, arrays=arrays, threads=threads)
     try:
         if folder is not None and resumed_from is None:
             checkpoint()
         while state.step < total_steps:
             n = min(spo - state.step % spo, total_steps - state.step)
             t0 = time.perf_counter()
-            new = advance(scene, state, n, dt, arrays=arrays, nbr_capacity=cap, stats=stats)
+            new = advance(scene, state, n, dt, arrays=arrays, nbr_capacity=cap, stats=stats,
+                          threads=threads)
             wall += time.perf_counter() - t0
             cap = stats.get("capacity")
             if new.step % spo == 0:
                 frame, row = _sample(scene, new, masses, bin_width, stats["max_compression"])
                 _check_finite(new, row, state, dt)
-                pending.append(frame)
+                if (new.step // spo) % frame_every == 0:
+                    pending.append(frame)
                 series.append(row)
             state = new
             if state.step % (spo * opc) == 0 or state.step == total_steps:

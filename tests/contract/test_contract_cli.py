@@ -69,6 +69,9 @@ def _cases():
         add([*CHUTE, "--seed", v], names_of("--seed"))
     for v in POSITIVE_BAD + ["1e-320"]:
         add([*CHUTE, "--dt", v, "--force"], names_of("--dt"))
+    for flag in ("--frame-every", "--threads"):
+        for v in INT_BAD + ["-1", "0"]:
+            add([*CHUTE, flag, v], names_of(flag))
     add([*CHUTE, "--dt", "1"], ["dt"])  # above tau_c/20 without --force
     add([*CHUTE, "--force"], ["force", "--dt"])  # --force without --dt
     add([*CHUTE, "--naive"], ["naive", "--alpha"])  # --naive without --alpha
