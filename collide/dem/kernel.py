@@ -145,6 +145,12 @@ class Kernel(NamedTuple):
     start: np.ndarray
 
 
+# Compile time: the kernel's parts are separate njit functions (LLVM inlines them);
+# numba's own IR inlining (inline="always") copies a callee's IR at every call site
+# and took half of a 8.6 s cold compile. The flags are literals (numba.literally), so
+# unused terms are still removed. Only the small per-sphere and per-pair functions
+# are inlined by numba.
+
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
 #: fused multiply-adds (+8 %). No reassociation; NaN and infinities keep their meaning,
@@ -245,7 +251,7 @@ def _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation):
     return ddx * ddx + ddy * ddy, why
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
     (the first step of a call). Returns (largest squared move since the build, a
@@ -265,7 +271,7 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     return d2max, bad, why
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, damping):
     """One pass over rows lo..hi-1, the whole of a step for each sphere.
 
@@ -282,6 +288,10 @@ def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, 
     largest squared move since the build, the first sphere whose move failed and
     why, the first sphere whose kick is not finite (-1: none).
     """
+    numba.literally(store)
+    numba.literally(friction)
+    numba.literally(rotation)
+    numba.literally(damping)
     use_vel = damping or friction
     n = p.n
     pos = k.pos
@@ -390,7 +400,7 @@ def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, 
     return status, bad_i, bad_j, worst, d2max, mbad, mwhy, kbad
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _rebuild(k, p, nbr, vp, wp):
     """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
     ``wp``) by cell, and build the half list.
@@ -421,7 +431,7 @@ def _rebuild(k, p, nbr, vp, wp):
     return nbr
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _copy_velocities(k, vp, wp, n, rotation):
     for i in range(n):
         vp[i, 0] = k.vel[i, 0]
@@ -430,9 +440,12 @@ def _copy_velocities(k, vp, wp, n, rotation):
             wp[i] = k.spin[i]
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
+    numba.literally(friction)
+    numba.literally(rotation)
+    numba.literally(damping)
     use_vel = damping or friction
     n = p.n
     N = k.pos.shape[0]
@@ -487,7 +500,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
 
 
 # --- threads ---------------------------------------------------------------------------
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
     """Mark the spheres that are partners of a row of another strip (``defer``) and
     list them by strip (``rows[rows_start[t]:rows_start[t + 1]]``, in row order)."""
@@ -517,7 +530,7 @@ def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
         rows_start[t] = c
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _merge(a, b):
     """Two results of :func:`_sweep` as one (the first failure, the largest values)."""
     first = a[0] != OK or b[0] == OK
@@ -527,7 +540,7 @@ def _merge(a, b):
         a[7] if a[7] >= 0 else b[7],)
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping):
     """:func:`_sweep` of rows lo..hi-1 whose deferred rows ``rows`` (sorted) only store
     their sums."""
@@ -543,7 +556,7 @@ def _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, d
                               rotation, damping))
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
     """Finish the deferred spheres ``rows``: their force is the sum of every strip's
     accumulator, in strip order (bit-reproducible). Returns (d2max, move_bad,
@@ -591,7 +604,7 @@ def _strip_finish(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
     return _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation)
 
 
-@numba.njit(inline="always")
+@numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
 def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
     one parallel :func:`_sweep` of the strips, then a parallel finish of the
