@@ -125,6 +125,12 @@ def scene_for(case: Case, size: str):
     return sc.replace(duration=sc.duration * case.time_factor, name=case.key)
 
 
+def cost(case: Case, size: str) -> float:
+    """The work of a case's run: sphere-steps (for scheduling runs longest first)."""
+    sc = scene_for(case, size)
+    return sc.n * sc.duration / sc.dt
+
+
 def runs_dir(out, size: str) -> Path:
     return Path(out) / "chute_runs" / size
 

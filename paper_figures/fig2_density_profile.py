@@ -322,14 +322,20 @@ def main(out_dir=None, quick=False, full=False, progress=True, jobs=None) -> dic
     case_list = _chute.cases(size)
     bar = tqdm(total=len(case_list), desc=f"fig2 runs ({size}, {jobs} at once)", unit="run",
                disable=not progress)
-    # per-run progress bars only when the runs go one at a time (else they interleave)
-    tasks = [(case, size, out, progress and jobs == 1) for case in case_list]
+    # longest first (sphere-steps; the naive alpha = 1/16 run is 40 % of the work), so
+    # that the processes finish together; per-run progress bars only when the runs go
+    # one at a time (else they interleave)
+    first = sorted(range(len(case_list)), key=lambda i: -_chute.cost(case_list[i], size))
+    tasks = [(case_list[i], size, out, progress and jobs == 1) for i in first]
 
     def done(i, r):
-        bar.set_postfix_str(case_list[i].key)
+        bar.set_postfix_str(case_list[first[i]].key)
         bar.update()
 
-    results = _jobs.map_jobs(_chute.run_case, tasks, jobs, on_done=done)
+    done_runs = _jobs.map_jobs(_chute.run_case, tasks, jobs, on_done=done)
+    results = [None] * len(case_list)
+    for i, r in zip(first, done_runs):
+        results[i] = r
     bar.close()
     for case, r in zip(case_list, results):
         r["case"] = case
