@@ -75,6 +75,15 @@ def test_thinned_frames_and_threads(small, tmp_path):
             run(small, progress=False, threads=bad)
 
 
+def test_checkpoint_size_is_the_state_plus_the_scene_text(small, tmp_path):
+    """The checkpoint's meta (which holds the scene) is UTF-8, not NumPy's 4-byte str."""
+    res = run(small, out=tmp_path, progress=False)
+    state = sum(v.nbytes for v in res.state.as_dict().values() if isinstance(v, np.ndarray))
+    scene_text = (tmp_path / "scene.json").stat().st_size
+    size = (tmp_path / "checkpoint.npz").stat().st_size
+    assert size < state + 1.2 * scene_text + 20_000, (size, state, scene_text)
+
+
 def test_interrupted_run_loses_at_most_one_checkpoint(small, tmp_path, monkeypatch):
     whole = run(small, progress=False)
     out = tmp_path / "r"

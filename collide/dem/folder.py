@@ -206,6 +206,17 @@ class Checkpoint:
     path: Path
 
 
+def _text_array(text: str) -> np.ndarray:
+    """UTF-8 bytes of ``text`` as a uint8 array (a NumPy str array takes 4 bytes a
+    character: the scene in a million-sphere checkpoint's meta was 530 MB)."""
+    return np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+
+
+def _array_text(a: np.ndarray) -> str:
+    """The text of :func:`_text_array` (or of a str array, as 0.2.0 wrote)."""
+    return bytes(a).decode("utf-8") if a.dtype == np.uint8 else str(a)
+
+
 class ResultsFolder:
     """One run's results folder (see the module docstring for its guarantees).
 
@@ -386,7 +397,7 @@ class ResultsFolder:
         # the old key names (step, time) stay readable by np.load for a quick look
         data = dict(arrays, step=np.asarray(state.step), time=np.asarray(state.time),
                     series=np.asarray(series, dtype=np.float64),
-                    meta=np.array(json.dumps(meta, allow_nan=False)))
+                    meta=_text_array(json.dumps(meta, allow_nan=False)))
         buf = io.BytesIO()
         np.savez(buf, **data, **{_CHECKSUM: np.array(_digest(data))})
         path = self.path / CHECKPOINT
@@ -406,7 +417,7 @@ class ResultsFolder:
     def _read_checkpoint(self, path: Path) -> Checkpoint:
         data = _read_npz(path)
         try:
-            meta = json.loads(str(data["meta"]))
+            meta = json.loads(_array_text(data["meta"]))
             state = _state_of(data, meta.get("none_fields", []))
             if "series" in data:
                 series = np.asarray(data["series"], dtype=np.float64)

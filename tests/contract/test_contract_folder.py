@@ -196,7 +196,7 @@ _STATE_0_1_0 = ("step", "time", "positions", "velocities", "spins", "acceleratio
 def _to_0_1_0(folder):
     with np.load(folder / "checkpoint.npz") as f:
         data = {k: f[k] for k in f.files}
-    new = json.loads(str(data["meta"]))
+    new = json.loads(bytes(data["meta"]).decode())  # (UTF-8 bytes since 0.3)
     meta = {"dt": new["dt"], "chunk": new["chunk"], "n_series": len(data["series"]),
             "fingerprint": new["fingerprint"], "version": new["version"]}  # 0.1.0's keys
     old = {k.removeprefix("state_"): v for k, v in data.items()
