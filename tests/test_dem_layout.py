@@ -158,12 +158,16 @@ def test_numbering_does_not_change_the_physics(flowing):
     assert not np.array_equal(a.order, np.arange(s.n))  # the kernel did reorder
 
 
-def test_parallel_kernel(flowing):
-    """Two threads: equal to the serial kernel to rounding, bit-identical run to run."""
+@pytest.mark.parametrize("threads", [2, 4])
+def test_parallel_kernel(flowing, threads):
+    """Threads: equal to the serial kernel to rounding, bit-identical run to run (four
+    strips of 1.5 m: every strip has spheres partnered across both its boundaries)."""
     s, dt = flowing
     st = initial_state(s)
-    a1 = advance(s, st, 1000, dt, threads=2)
-    a2 = advance(s, st, 1000, dt, threads=2)
+    stats = {}
+    a1 = advance(s, st, 1000, dt, threads=threads, stats=stats)
+    assert stats["n_builds"] >= 2  # the deferred spheres are re-marked at builds
+    a2 = advance(s, st, 1000, dt, threads=threads)
     b = advance(s, st, 1000, dt)
     for f in ("positions", "velocities", "spins", "list_index"):
         np.testing.assert_array_equal(getattr(a1, f), getattr(a2, f))
