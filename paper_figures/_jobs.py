@@ -14,7 +14,7 @@ import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-__all__ = ["default_jobs", "map_jobs"]
+__all__ = ["Batch", "default_jobs", "map_jobs"]
 
 
 def default_jobs() -> int:
@@ -23,6 +23,56 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+class Batch:
+    """Jobs submitted to a ``spawn`` pool now, collected later (:meth:`results`), so that
+    the caller can work meanwhile (``collide reproduce`` runs the cheap scripts while
+    the Fig. 2 runs go). ``jobs = 1`` (or one task) computes in :meth:`results`."""
+
+    def __init__(self, fn, tasks, jobs=None):
+        from collide import _validate as check
+
+        self.fn, self.tasks = fn, list(tasks)
+        self.jobs = default_jobs() if jobs is None else check.integer("jobs", jobs, 1)
+        self.pool, self.futures = None, {}
+        if self.jobs > 1 and len(self.tasks) > 1:
+            self.pool = ProcessPoolExecutor(max_workers=min(self.jobs, len(self.tasks)),
+                                            mp_context=multiprocessing.get_context("spawn"))
+            self.futures = {self.pool.submit(fn, *args): i for i, args in enumerate(self.tasks)}
+
+    def results(self, on_done=None) -> list:
+        """The results in the order of the tasks; ``on_done(index, result)`` as each
+        finishes. Shuts the pool down (also on an error or Ctrl-C)."""
+        results = [None] * len(self.tasks)
+        if self.pool is None:
+            for i, args in enumerate(self.tasks):
+                results[i] = self.fn(*args)
+                if on_done:
+                    on_done(i, results[i])
+            return results
+        try:
+            for fut in as_completed(self.futures):
+                i = self.futures[fut]
+                results[i] = fut.result()
+                if on_done:
+                    on_done(i, results[i])
+        finally:
+            self.close()
+        return results
+
+    def close(self, kill: bool = False) -> None:
+        """Cancel what has not started and wait for the rest; ``kill``: stop them now
+        (SIGTERM: a DEM run loses at most what it did since its last checkpoint)."""
+        if self.pool is None:
+            return
+        procs = list(getattr(self.pool, "_processes", {}).values()) if kill else []
+        self.pool.shutdown(wait=not kill, cancel_futures=True)
+        for proc in procs:  # (the executor has no public way to stop a running job)
+            if proc.is_alive():
+                proc.terminate()
+        for proc in procs:
+            proc.join()
 
 
 def map_jobs(fn, tasks, jobs=None, on_done=None):
@@ -39,23 +89,4 @@ def map_jobs(fn, tasks, jobs=None, on_done=None):
     on_done : callable or None
         Called as ``on_done(index, result)`` as each job finishes (progress).
     """
-    tasks = list(tasks)
-    from collide import _validate as check
-
-    jobs = default_jobs() if jobs is None else check.integer("jobs", jobs, 1)
-    results = [None] * len(tasks)
-    if jobs == 1 or len(tasks) <= 1:
-        for i, args in enumerate(tasks):
-            results[i] = fn(*args)
-            if on_done:
-                on_done(i, results[i])
-        return results
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx) as pool:
-        futures = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            results[i] = fut.result()
-            if on_done:
-                on_done(i, results[i])
-    return results
+    return Batch(fn, tasks, jobs).results(on_done)

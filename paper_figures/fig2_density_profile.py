@@ -304,35 +304,48 @@ def plot(prof, summary, out, size):
                                                             else f"_{size}"))
 
 
-def main(out_dir=None, quick=False, full=False, progress=True, jobs=None) -> dict:
-    """Run (or resume) the Fig. 2 runs, measure, plot and write fig2_summary.json.
-
-    ``jobs``: runs at once, in separate processes (default: the number of cores;
-    1: one after the other in this process). Each run keeps its own resumable
-    results folder, so the result does not depend on ``jobs``."""
-    from tqdm.auto import tqdm
-
+def start(out_dir=None, quick=False, full=False, progress=True, jobs=None):
+    """Submit the Fig. 2 runs to ``jobs`` processes now (a :class:`_jobs.Batch`, for
+    :func:`main`'s ``started``); the caller may work while they go."""
     import _jobs
 
     out = _common.out_dir(out_dir)
     size = _chute.size_of(quick, full)
     jobs = _jobs.default_jobs() if jobs is None else jobs
-    runs, records = {}, {}
-    t0 = time.perf_counter()
     case_list = _chute.cases(size)
-    bar = tqdm(total=len(case_list), desc=f"fig2 runs ({size}, {jobs} at once)", unit="run",
-               disable=not progress)
     # longest first (sphere-steps; the naive alpha = 1/16 run is 40 % of the work), so
     # that the processes finish together; per-run progress bars only when the runs go
     # one at a time (else they interleave)
     first = sorted(range(len(case_list)), key=lambda i: -_chute.cost(case_list[i], size))
     tasks = [(case_list[i], size, out, progress and jobs == 1) for i in first]
+    batch = _jobs.Batch(_chute.run_case, tasks, jobs)
+    batch.order, batch.size, batch.t0 = first, size, time.perf_counter()
+    return batch
+
+
+def main(out_dir=None, quick=False, full=False, progress=True, jobs=None,
+         started=None) -> dict:
+    """Run (or resume) the Fig. 2 runs, measure, plot and write fig2_summary.json.
+
+    ``jobs``: runs at once, in separate processes (default: the number of cores;
+    1: one after the other in this process). Each run keeps its own resumable
+    results folder, so the result does not depend on ``jobs``. ``started``: the
+    batch of :func:`start` (same arguments), if the runs were submitted earlier."""
+    from tqdm.auto import tqdm
+
+    out = _common.out_dir(out_dir)
+    batch = started if started is not None else start(out_dir, quick, full, progress, jobs)
+    size, first, t0 = batch.size, batch.order, batch.t0
+    runs, records = {}, {}
+    case_list = _chute.cases(size)
+    bar = tqdm(total=len(case_list), desc=f"fig2 runs ({size}, {batch.jobs} at once)",
+               unit="run", disable=not progress)
 
     def done(i, r):
         bar.set_postfix_str(case_list[first[i]].key)
         bar.update()
 
-    done_runs = _jobs.map_jobs(_chute.run_case, tasks, jobs, on_done=done)
+    done_runs = batch.results(on_done=done)
     results = [None] * len(case_list)
     for i, r in zip(first, done_runs):
         results[i] = r

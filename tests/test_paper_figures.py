@@ -223,3 +223,21 @@ def test_work_precision(tmp_path):
     pade = {k: v for k, v in m.items() if "3/6" in k}
     assert pade and all(v["max_abs_error"] < 2e-3 for v in pade.values())
     assert all(v["seconds_per_eval"] > 0 for v in m.values())
+
+
+def test_batch_of_jobs_keeps_task_order_and_stops_on_kill():
+    """_jobs.Batch (``--jobs``): results in the order of the tasks whatever order the
+    processes finish in; ``close(kill=True)`` stops running jobs at once."""
+    import time
+
+    load("fig2_density_profile")  # puts paper_figures/ on sys.path
+    import _jobs
+
+    batch = _jobs.Batch(pow, [(2, 10), (3, 2), (5, 1)], jobs=2)
+    assert batch.results() == [1024, 9, 5]
+    assert _jobs.Batch(pow, [(2, 3)], jobs=1).results() == [8]
+    slow = _jobs.Batch(time.sleep, [(60,), (60,), (60,)], jobs=2)
+    time.sleep(2.0)  # the two workers are sleeping now
+    t0 = time.perf_counter()
+    slow.close(kill=True)
+    assert time.perf_counter() - t0 < 20.0

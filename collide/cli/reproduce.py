@@ -58,8 +58,6 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
 
     ``jobs``: independent DEM runs at once, in separate processes (default: the
     number of cores; 1: one after the other), for the scripts that have them."""
-    from tqdm.auto import tqdm
-
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or jobs < 1):
         raise InputError(f"jobs = {jobs!r} is invalid: must be an integer >= 1")
     if quick and full:
@@ -71,6 +69,25 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
                          f"{SCRIPTS + FULL_SCRIPTS}")
     directory = figures_dir()
     times = {}
+    started = {}
+    if jobs != 1 and "fig2_density_profile" in names and len(names) > 1:
+        # the Fig. 2 runs (most of the work) go first, in their own processes, while
+        # the cheap scripts run here
+        fig2 = load("fig2_density_profile", directory)
+        started["fig2_density_profile"] = fig2.start(out_dir=out_dir, quick=quick, full=full,
+                                                     progress=progress, jobs=jobs)
+    try:
+        _run_scripts(names, directory, out_dir, quick, full, progress, jobs, started, times)
+    except BaseException:
+        for batch in started.values():  # (an error or Ctrl-C here: the runs stop too)
+            batch.close(kill=True)
+        raise
+    return times
+
+
+def _run_scripts(names, directory, out_dir, quick, full, progress, jobs, started, times):
+    from tqdm.auto import tqdm
+
     bar = tqdm(names, desc="reproduce", unit="script", disable=not progress)
     for name in bar:
         bar.set_postfix_str(name)
@@ -82,11 +99,14 @@ def reproduce(names=None, out_dir=None, quick=False, full=False, progress=True,
             pass  # size-independent script
         if "jobs" in inspect.signature(module.main).parameters:
             kwargs["jobs"] = jobs
+        if name in started:
+            kwargs["started"] = started[name]
         t0 = time.perf_counter()
         module.main(**kwargs)
         times[name] = time.perf_counter() - t0
-        tqdm.write(f"[reproduce] {name}: {times[name]:.1f} s")
-    return times
+        tqdm.write(f"[reproduce] {name}: {times[name]:.1f} s"
+                   + (" (its runs started first, beside the scripts before it)"
+                      if name in started else ""))
 
 
 def register(sub):
