@@ -4,8 +4,8 @@ Usage::
 
     OMP_NUM_THREADS=1 python benchmarks/dem_work_precision.py [--out DIR]
         [--steps-per-collision 10 14 20 28 40 57 80 113 160] [--speeds 0.1 1 10]
-        [--chute [--chute-only] [--chute-k 10 14 20 28 40 80] [--members 8]
-         [--chute-n 250] [--chute-length 2.5] [--window 0.4]]
+        [--chute [--chute-only] [--chute-k 10 14 20 28 40 80] [--members 32]
+         [--chute-n 250] [--chute-length 2.5] [--transient 0.3] [--window 1.0]]
         [--throughput benchmarks/out/dem_throughput.json]
 
 Two-sphere collision (the chute's material and size, head-on, no friction): the error
@@ -25,29 +25,29 @@ log-log in the sweep. This is also the measurement behind
 ``collide.dem.suggest_timestep`` (target error in e -> steps per collision).
 
 ``--chute`` adds the chute (``chute_scene``, 250 spheres on 2.5 m at 15 degrees,
-friction and rotation on), both engines: released from its lattice and settled once by
-collide (0.6 s, kept in ``<out>/chute_settled.npz``), that flowing state is the start of
-every member, its positions jittered by 1e-6 d (normal, one seed per member) so that
-the chaotic members decorrelate. Each member runs 0.1 s, then 0.4 s in which two
-observables are sampled every 0.01 s and time-averaged: the mean flow velocity
-(mass-weighted mean v_x of the mobile spheres) and the bulk solid fraction (area of the
-spheres' central sections between 20 % and 80 % of the start's flow height, over the
-band's area). Both are sums over all spheres and many collision times, averaged over
-members that have forgotten their common start: what chaos randomises is averaged out
-(the standard error over members is the noise level), what dt changes (the effective
-restitution and friction of every collision) stays. collide steps with
+friction and rotation on, 32 members), both engines: released from its lattice and
+settled once by collide (0.6 s, kept in ``<out>/chute_settled.npz``), that flowing
+state is the start of every member, its positions jittered by 1e-6 d (normal, one seed
+per member) so that the chaotic members decorrelate. Each member runs 0.3 s, then 1 s
+in which two observables are sampled every 0.01 s and time-averaged: the mean flow
+velocity (mass-weighted mean v_x of the mobile spheres) and the bulk solid fraction
+(area of the spheres' central sections between 20 % and 80 % of the start's flow
+height, over the band's area). Both are sums over all spheres and many collision times,
+averaged over members that have forgotten their common start: what chaos randomises is
+averaged out (the standard error over members is the noise level), what dt changes (the
+effective restitution and friction of every collision) stays. collide steps with
 ``collide.dem.advance`` (no tau_c/20 bound), LAMMPS runs the deck of
 ``collide.export.lammps`` at the same dt (dt = tau_c/k rounded down to divide 0.01 s;
 the export's tau_c/20 bound is lifted). A run that fails (a SimulationError, a LAMMPS
-error) is recorded, not fatal. Each engine's error is against its own dt -> 0
-reference (the engines' tangential laws differ: ``collide.export.scene_deck``): the
-smallest dt's mean where the two smallest dt agree within twice their standard error,
-else Richardson (order 2 collide, 1 LAMMPS). Cost: CPU s per simulated s of that
-chute, collide's ``time.process_time`` of its ``advance`` calls and LAMMPS's ``Loop
-time`` x "% CPU use", member by member side by side. Cost ratio LAMMPS/collide at
-equal dt, and at equal error: each engine's largest dt whose error (and every smaller
-dt's) is within the larger noise level. Writes ``<out>/dem_work_precision_chute.json``
-and ``.png``; ``--chute-only`` skips the two-sphere part.
+error) is recorded, not fatal. Each engine's error is against its own dt -> 0 reference
+(the engines' tangential laws differ: ``collide.export.scene_deck``): the smallest dt's
+mean where the two smallest dt agree within twice their standard error, else Richardson
+(order 2 collide, 1 LAMMPS). Cost: CPU s per simulated s of that chute, collide's
+``time.process_time`` of its ``advance`` calls and LAMMPS's ``Loop time`` x "% CPU
+use", member by member side by side. Cost ratio LAMMPS/collide at equal dt, and at
+equal error: each engine's largest dt whose error (and every smaller dt's) is within
+the larger noise level. Writes ``<out>/dem_work_precision_chute.json`` and ``.png``;
+``--chute-only`` skips the two-sphere part.
 
 Writes ``<out>/dem_work_precision.json`` and ``.png``; the machine's load is in the JSON.
 """
@@ -164,10 +164,10 @@ def k_at_error(ks, errs, target):
 
 
 # --- the chute: an ensemble observable against cost, both engines ----------------------
-#: chute defaults: small enough for one shared core (the sweep below ~15 CPU minutes)
+#: chute defaults: small enough for one shared core (the whole sweep about 9 CPU minutes)
 CHUTE_KS = [10, 14, 20, 28, 40, 80]
-CHUTE = {"n": 250, "length": 2.5, "seed": 1, "settle": 0.6, "transient": 0.1,
-         "window": 0.4, "interval": 0.01, "band": (0.2, 0.8), "members": 8}
+CHUTE = {"n": 250, "length": 2.5, "seed": 1, "settle": 0.6, "transient": 0.3,
+         "window": 1.0, "interval": 0.01, "band": (0.2, 0.8), "members": 32}
 
 
 def settled_chute(path, n=250, length=2.5, seed=1, settle=0.6):
@@ -347,7 +347,8 @@ def chute_sweep(ks, cfg, settled_path, use_lammps=True, log=print):
                        f"{row['phi_se']:.1e}, {row['cpu_per_sim_s']:.3g} CPU s/s"
                        if "v" in row else "no result")
                 if "member_separation_d" in row:
-                    msg += f", members 0-1 apart by {row['member_separation_d']:.2g} d at 0.1 s"
+                    msg += (f", members 0-1 apart by {row['member_separation_d']:.2g} d "
+                            "after the transient")
                 log(f"chute k={k:g} {e}: {msg}"
                     + (f"; {len(row['failures'])} failed: {row['failures'][0]}"
                        if row["failures"] else ""), flush=True)
@@ -479,8 +480,10 @@ def main(argv=None):
     ap.add_argument("--members", type=int, default=CHUTE["members"], help="chute ensemble size")
     ap.add_argument("--chute-n", type=int, default=CHUTE["n"], help="mobile spheres")
     ap.add_argument("--chute-length", type=float, default=CHUTE["length"], help="plane [m]")
+    ap.add_argument("--transient", type=float, default=CHUTE["transient"],
+                    help="seconds after the start before the window (members decorrelate)")
     ap.add_argument("--window", type=float, default=CHUTE["window"],
-                    help="averaging window [s] after the 0.1 s transient")
+                    help="averaging window [s] after the transient")
     ap.add_argument("--no-lammps", action="store_true")
     args = ap.parse_args(argv)
 
@@ -492,7 +495,7 @@ def main(argv=None):
     res = {"load_before": loadavg()}
     if args.chute or args.chute_only:
         cfg = dict(CHUTE, n=args.chute_n, length=args.chute_length, members=args.members,
-                   window=args.window)
+                   window=args.window, transient=args.transient)
         ch = chute_sweep(args.chute_k, cfg, out / "chute_settled.npz", use_lammps)
         ch["summary"] = summ = chute_summary(ch)
         ch["omp_num_threads"] = os.environ.get("OMP_NUM_THREADS")
