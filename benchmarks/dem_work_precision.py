@@ -46,7 +46,7 @@ mean where the two smallest dt agree within twice their standard error, else Ric
 ``time.process_time`` of its ``advance`` calls and LAMMPS's ``Loop time`` x "% CPU
 use", member by member side by side. Cost ratio LAMMPS/collide at equal dt, and at
 equal error: each engine's largest dt whose error (and every smaller dt's) is within
-the larger noise level. Writes ``<out>/dem_work_precision_chute.json`` and ``.png``;
+twice the larger noise level (an error below two standard errors is not resolved). Writes ``<out>/dem_work_precision_chute.json`` and ``.png``;
 ``--chute-only`` skips the two-sphere part.
 
 Writes ``<out>/dem_work_precision.json`` and ``.png``; the machine's load is in the JSON.
@@ -336,6 +336,8 @@ def chute_sweep(ks, cfg, settled_path, use_lammps=True, log=print):
                     dx[:, 0] = np.minimum(dx[:, 0] % start.length,
                                           start.length - dx[:, 0] % start.length)
                     row["member_separation_d"] = float(np.sqrt(np.mean(np.sum(dx**2, 1)))) / d
+                row["member_v"] = [r.get("v") for r in runs[e]]  # None: failed
+                row["member_phi"] = [r.get("phi") for r in runs[e]]
                 if len(ok) >= 2:
                     for q in ("v", "phi"):
                         x = np.array([r[q] for r in ok])
@@ -380,9 +382,15 @@ def chute_errors(res, engine, order):
         pts = []
         for r in rows:
             is_ref = how.startswith("smallest") and r is b
-            pts.append({"k": r["k"], "cost": r["cpu_per_sim_s"],
-                        "error": None if is_ref else abs(r[q] - ref),
-                        "noise": math.hypot(r[q + "_se"], ref_se)})
+            p = {"k": r["k"], "cost": r["cpu_per_sim_s"],
+                 "error": None if is_ref else abs(r[q] - ref),
+                 "noise": math.hypot(r[q + "_se"], ref_se)}
+            pair = [(x, y) for x, y in zip(r.get("member_" + q, []), b.get("member_" + q, []))
+                    if x is not None and y is not None]
+            if not is_ref and len(pair) >= 2:  # same member at both dt: a paired difference
+                p["paired_noise"] = float(np.std(np.subtract(*zip(*pair)), ddof=1)
+                                          / math.sqrt(len(pair)))
+            pts.append(p)
         out[q] = {"reference": ref, "reference_se": ref_se, "reference_method": how,
                   "points": pts,
                   "noise_level": float(np.median([p["noise"] for p in pts]))}
@@ -414,11 +422,12 @@ def chute_summary(res):
     for q in ("v", "phi"):
         if not all(q in summ[e] for e in engines):
             continue
-        target = max(summ[e][q]["noise_level"] for e in engines)
+        target = 2 * max(summ[e][q]["noise_level"] for e in engines)
         pick = {e: cheapest_within(summ[e][q]["points"], target, res["ks"],
                                    {r["k"] for r in res[e] if r["failures"]}) for e in engines}
         row = {"target": target, "rule": "largest dt whose error and every smaller dt's are "
-               "within the target (the larger of the two engines' noise levels)"}
+               "within the target: twice the larger of the two engines' noise levels "
+               "(an error below 2 standard errors is not resolved)"}
         for e in engines:
             row[e + "_k"] = pick[e] and pick[e]["k"]
             row[e + "_cost"] = pick[e] and pick[e]["cost"]
@@ -433,9 +442,11 @@ def plot_chute(res, summ, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
-    labels = {"v": "mean flow velocity |dv_x| [m/s]", "phi": "solid fraction (band) |dphi|"}
+    labels = {"v": "error of the mean flow velocity [m/s]",
+              "phi": "error of the solid fraction (band)"}
     for ax, q in zip(axes, ("v", "phi")):
         for e, colour, mark in (("collide", "C0", "o"), ("lammps", "C3", "s")):
             if e not in summ or q not in summ[e]:
@@ -449,14 +460,16 @@ def plot_chute(res, summ, path):
             for p, xx in zip(pts, x):
                 ax.annotate(f"{p['k']:g}", (xx, max(p["error"], 1e-3 * p["noise"])),
                             fontsize=6, xytext=(3, 3), textcoords="offset points")
-            ax.axhspan(1e-12, s["noise_level"], color=colour, alpha=0.12, lw=0)
+            ax.axhspan(1e-12, 2 * s["noise_level"], color=colour, alpha=0.12, lw=0)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylim(bottom=min(summ[e][q]["noise_level"] for e in ("collide", "lammps")
                                if e in summ and q in summ[e]) / 30)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("CPU s per simulated s (one core)")
         ax.set_ylabel(labels[q])
-        ax.legend(fontsize=7, title="k = tau_c/dt labelled; shade: noise", title_fontsize=6)
+        ax.legend(fontsize=7, loc="lower right", title="k = tau_c/dt labelled; bars: 1 s.e.; "
+                  "shade: 2 s.e. (noise)", title_fontsize=6)
     cfg = res["config"]
     fig.suptitle(f"chute, {cfg['n']} spheres on {cfg['length']:g} m, {cfg['members']} members, "
                  f"window {cfg['window']:g} s after {cfg['transient']:g} s", fontsize=8)
