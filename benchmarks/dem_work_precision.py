@@ -461,11 +461,19 @@ def plot_chute(res, summ, path):
                 ax.annotate(f"{p['k']:g}", (xx, max(p["error"], 1e-3 * p["noise"])),
                             fontsize=6, xytext=(3, 3), textcoords="offset points")
             ax.axhspan(1e-12, 2 * s["noise_level"], color=colour, alpha=0.12, lw=0)
+            ref = [p for p in s["points"] if p["error"] is None]
+            for p in ref:  # the reference's own cost
+                ax.axvline(p["cost"], color=colour, lw=0.8, ls=":")
+                ax.annotate(f"reference, k = {p['k']:g}", (p["cost"], 0.97), fontsize=6,
+                            xycoords=("data", "axes fraction"), color=colour, rotation=90,
+                            va="top", ha="right", xytext=(-1, 0), textcoords="offset points")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylim(bottom=min(summ[e][q]["noise_level"] for e in ("collide", "lammps")
                                if e in summ and q in summ[e]) / 30)
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.xaxis.set_minor_locator(matplotlib.ticker.LogLocator(subs=(2.0, 5.0)))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
         ax.set_xlabel("CPU s per simulated s (one core)")
         ax.set_ylabel(labels[q])
         ax.legend(fontsize=7, loc="lower right", title="k = tau_c/dt labelled; bars: 1 s.e.; "
