@@ -316,6 +316,7 @@ def chute_sweep(ks, cfg, settled_path, use_lammps=True, log=print):
     engines = ["collide"] + (["lammps"] if use_lammps else [])
     out = {"config": dict(cfg, band=list(cfg["band"])), "tau_c": tau, "band_m": list(band),
            "n_base": start.n_base, "ks": list(ks), "load_before": loadavg(),
+           "cpus": os.cpu_count(),
            **{e: [] for e in engines}}
     with tempfile.TemporaryDirectory(prefix="collide-chute-") as work:
         for k in ks:
