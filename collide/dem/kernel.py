@@ -145,11 +145,11 @@ class Kernel(NamedTuple):
     start: np.ndarray
 
 
-# Compile time: the kernel's parts are separate njit functions (LLVM inlines them);
-# numba's own IR inlining (inline="always") copies a callee's IR at every call site
-# and took half of a 8.6 s cold compile. The flags are literals (numba.literally), so
-# unused terms are still removed. Only the small per-sphere and per-pair functions
-# are inlined by numba.
+# Compile time: the hot path (a sweep, a sphere's kick and drift) is inlined by numba
+# into the stepping loop; the parts run once per call or build (rebuild, drift,
+# deferred marks, kappas) are separate njit functions: numba's IR inlining copies a
+# callee's IR at every call site (it took half of an 8.6 s cold compile). The loops
+# take their flags as literals (numba.literally), so unused terms are removed.
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
@@ -272,7 +272,20 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
 
 
 @numba.njit(fastmath=_FASTMATH, cache=True)
-def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, damping):
+def _kappas(k, p, nbr):
+    """The Hertz prefactor kappa (eq. 2) of every listed pair, in list order (computed
+    at each build instead of at each contact and step: +10 % at N = 1000)."""
+    kap = np.empty(nbr.size)
+    for i in range(p.n):
+        ri = k.radii[i]
+        for m in range(k.start[i], k.start[i + 1]):
+            kap[m] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[nbr[m]]))
+    return kap
+
+
+@numba.njit(inline="always")
+def _sweep(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, store, friction, rotation,
+           damping):
     """One pass over rows lo..hi-1, the whole of a step for each sphere.
 
     Row i's listed pairs (partners j > i) add their forces to i's sums and to
@@ -288,10 +301,6 @@ def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, 
     largest squared move since the build, the first sphere whose move failed and
     why, the first sphere whose kick is not finite (-1: none).
     """
-    numba.literally(store)
-    numba.literally(friction)
-    numba.literally(rotation)
-    numba.literally(damping)
     use_vel = damping or friction
     n = p.n
     pos = k.pos
@@ -338,7 +347,7 @@ def _sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, store, friction, rotation, 
                     status = OVERLAP
                     bad_i = i
                     bad_j = j
-            kappa = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, rj))
+            kappa = kap[m]
             if use_vel:
                 dvx = vxi - vp[j, 0]
                 dvy = vyi - vp[j, 1]
@@ -453,6 +462,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
     forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
+    kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     max_disp = 0.0
@@ -475,11 +485,12 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
+            kap = _kappas(k, p, nbr)
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
         st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
-            k, p, 0, n, nbr, vp, wp, forces, h, drift, False, friction, rotation, damping)
+            k, p, 0, n, nbr, kap, vp, wp, forces, h, drift, False, friction, rotation, damping)
         worst = max(worst, wv)
         done = step
         if st != OK:
@@ -530,7 +541,7 @@ def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
         rows_start[t] = c
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(inline="always")
 def _merge(a, b):
     """Two results of :func:`_sweep` as one (the first failure, the largest values)."""
     first = a[0] != OK or b[0] == OK
@@ -540,23 +551,23 @@ def _merge(a, b):
         a[7] if a[7] >= 0 else b[7],)
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping):
+@numba.njit(inline="always")
+def _strip(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation, damping):
     """:func:`_sweep` of rows lo..hi-1 whose deferred rows ``rows`` (sorted) only store
     their sums."""
     res = (OK, -1, -1, 0.0, 0.0, -1, OK, -1)
     a = lo
     for d in rows:
-        res = _merge(res, _sweep(k, p, a, d, nbr, vp, wp, out, h, drift, False, friction,
-                                 rotation, damping))
-        res = _merge(res, _sweep(k, p, d, d + 1, nbr, vp, wp, out, h, drift, True, friction,
-                                 rotation, damping))
+        res = _merge(res, _sweep(k, p, a, d, nbr, kap, vp, wp, out, h, drift, False,
+                                 friction, rotation, damping))
+        res = _merge(res, _sweep(k, p, d, d + 1, nbr, kap, vp, wp, out, h, drift, True,
+                                 friction, rotation, damping))
         a = d + 1
-    return _merge(res, _sweep(k, p, a, hi, nbr, vp, wp, out, h, drift, False, friction,
-                              rotation, damping))
+    return _merge(res, _sweep(k, p, a, hi, nbr, kap, vp, wp, out, h, drift, False,
+                              friction, rotation, damping))
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(inline="always")
 def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
     """Finish the deferred spheres ``rows``: their force is the sum of every strip's
     accumulator, in strip order (bit-reproducible). Returns (d2max, move_bad,
@@ -589,12 +600,14 @@ def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
 # the parallel region calls these as opaque functions (bodies inlined into prange gave
 # wrong forces with numba 0.68); each works on one strip
 @numba.njit(cache=True, fastmath=_FASTMATH)
-def _strip_sweep(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping):
+def _strip_sweep(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation,
+                 damping):
     # compiled per value of the flags, so that unused terms are removed (+30 %)
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
-    return _strip(k, p, lo, hi, nbr, vp, wp, out, h, drift, rows, friction, rotation, damping)
+    return _strip(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation,
+                  damping)
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
@@ -624,6 +637,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     rows = np.empty(n, dtype=np.int64)
     rows_start = np.zeros(T + 1, dtype=np.int64)
     res = np.zeros((T, 8))  # per strip: the results of _sweep and _finish_deferred
+    kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     max_disp = 0.0
@@ -646,13 +660,14 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
+            kap = _kappas(k, p, nbr)
             _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
         for t in numba.prange(T):
             st, bi, bj, wv, d2, mb, mw, kb = _strip_sweep(
-                k, p, bounds[t], bounds[t + 1], nbr, vp, wp, forces[t], h, drift,
+                k, p, bounds[t], bounds[t + 1], nbr, kap, vp, wp, forces[t], h, drift,
                 rows[rows_start[t]:rows_start[t + 1]], friction, rotation, damping)
             res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
             res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
