@@ -38,7 +38,10 @@ rate is bounded by bytes per sphere-step over this bandwidth, and two threads ga
 as much as the bandwidth does.
 
 Rounds are interleaved (collide serial, collide threads, LAMMPS, then again), and
-the median of ``--repeats`` rounds counts. Speeds are mobile-sphere steps per CPU
+the median of ``--repeats`` rounds counts; the ratio printed is the median of the
+rounds' own ratios (this machine's noise comes in bursts of seconds that slow both
+engines of a round alike: the rates of one size spread by up to 1.5x, the ratios
+less). Speeds are mobile-sphere steps per CPU
 second (``time.process_time``; the base, about 10 % more spheres, is not
 integrated by either engine); with threads, per wall second and per CPU second.
 The machine's load (``/proc/loadavg``) before and after is in the JSON. Timings
@@ -268,8 +271,9 @@ def main(argv=None):
     print(f"settled 1000-sphere chute, dt = {dt:.4g} s; load {loadavg()}", flush=True)
     hdr = (f"{'N':>8} {'steps':>6} | {'collide':>9} {'/N=1e3':>6} {'LAMMPS':>9} {'ratio':>6} | "
            f"{'threads':>9} {'wall x':>6} {'cpu':>9} | bytes/sphere")
-    print("mobile-sphere steps per CPU second (medians); threads: per wall second, "
-          "speed-up over serial wall, per CPU second\n" + hdr, flush=True)
+    print("mobile-sphere steps per CPU second (medians); ratio: LAMMPS CPU time / collide's, "
+          "the median of the rounds' ratios; threads: per wall second, speed-up over serial "
+          "wall, per CPU second\n" + hdr, flush=True)
     sizes = [(n, True) for n in args.sizes] + [(n, False) for n in args.collide_only]
     with tempfile.TemporaryDirectory() as work:
         for n, with_lammps in sizes:
@@ -312,9 +316,14 @@ def main(argv=None):
                     f"{row['collide_rate_vs_first']:>6.2f} ")
             if lam:
                 lam_cpu = float(np.median([c for _, c in lam]))
+                # the ratio of each round (side by side: a burst of the machine's noise
+                # slows both engines of a round alike), and its median over the rounds
+                rounds = [lc / sc for (_, sc), (_, lc) in zip(serial, lam)]
                 row.update(lammps_cpu_s=lam_cpu, lammps_rate_cpu=rate(lam_cpu),
-                           ratio_cpu=lam_cpu / ser_cpu, lammps_cpu_s_all=[c for _, c in lam])
-                line += f"{rate(lam_cpu):>9.3g} {lam_cpu / ser_cpu:>6.2f} | "
+                           ratio_cpu=lam_cpu / ser_cpu, lammps_cpu_s_all=[c for _, c in lam],
+                           ratio_cpu_rounds=rounds,
+                           ratio_cpu_median_of_rounds=float(np.median(rounds)))
+                line += f"{rate(lam_cpu):>9.3g} {float(np.median(rounds)):>6.2f} | "
             else:
                 line += f"{'-':>9} {'-':>6} | "
             if par:
