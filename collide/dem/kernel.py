@@ -449,6 +449,31 @@ def _copy_velocities(k, vp, wp, n, rotation):
             wp[i] = k.spin[i]
 
 
+@numba.njit(inline="always")
+def _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation):
+    """The first kick, drift and prediction of a call (from the state's accelerations).
+    Returns (a failing sphere or -1, its status, the largest squared move since the
+    list's build if the list is kept, whether the list must be rebuilt)."""
+    need = not built
+    if nsteps == 0:
+        return -1, OK, 0.0, need
+    d2max, bad, why = _drift(k, p, 0, p.n, vp, wp, h, use_vel, rotation)
+    return bad, why, 0.0 if need else d2max, need or d2max > lim2
+
+
+@numba.njit(inline="always")
+def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
+    """(status, sphere, partner, steps done) after the sweep of ``step``: the pair check
+    first, then a kick that is not finite, then the move into the next step."""
+    if st != OK:
+        return st, bi, bj, step
+    if kbad >= 0:
+        return NOT_FINITE, kbad, -1, step
+    if mbad >= 0:
+        return mwhy, mbad, -1, step + 1
+    return OK, -1, -1, step
+
+
 @numba.njit(fastmath=_FASTMATH, cache=True)
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
@@ -465,21 +490,11 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
-    max_disp = 0.0
     worst = 0.0
-    need = not built
-    if nsteps > 0:
-        # the first kick, drift and prediction of step 1 (the state's accelerations)
-        d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
-        if bad >= 0:
-            return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-        if not need:
-            max_disp = d2max
-        need = need or d2max > lim2
-    status = OK
-    bad_i = -1
-    bad_j = -1
-    done = 0
+    bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
+    if bad >= 0:
+        return why, 1, 0, nbr, 0.0, bad, -1, 0.0
+    status, bad_i, bad_j, done = OK, -1, -1, 0
     for step in range(1 if nsteps > 0 else 0, nsteps + 1):
         # the list is rebuilt before any sphere has moved skin/2
         if need:
@@ -492,19 +507,10 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
             k, p, 0, n, nbr, kap, vp, wp, forces, h, drift, False, friction, rotation, damping)
         worst = max(worst, wv)
-        done = step
-        if st != OK:
-            status, bad_i, bad_j = st, bi, bj
+        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
+        if status != OK:
             break
-        if kbad >= 0:
-            status, bad_i = NOT_FINITE, kbad
-            break
-        if mbad >= 0:  # the move into the next step failed
-            status, bad_i, done = mwhy, mbad, step + 1
-            break
-        if need:
-            need = False
-        elif d2max > max_disp:
+        if not need and d2max > max_disp:
             max_disp = d2max
         need = d2max > lim2
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
@@ -640,22 +646,13 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
-    max_disp = 0.0
     worst = 0.0
-    need = not built
-    if nsteps > 0:
-        d2max, bad, why = _drift(k, p, 0, n, vp, wp, h, use_vel, rotation)
-        if bad >= 0:
-            return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-        if not need:
-            max_disp = d2max
-        need = need or d2max > lim2
+    bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
+    if bad >= 0:
+        return why, 1, 0, nbr, 0.0, bad, -1, 0.0
     if not need:
         _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
-    status = OK
-    bad_i = -1
-    bad_j = -1
-    done = 0
+    status, bad_i, bad_j, done = OK, -1, -1, 0
     for step in range(1 if nsteps > 0 else 0, nsteps + 1):
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
@@ -689,19 +686,10 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
                 mbad, mwhy = int(res[t, 5]), int(res[t, 6])
             if kbad < 0 and res[t, 7] >= 0:
                 kbad = int(res[t, 7])
-        done = step
-        if st != OK:
-            status, bad_i, bad_j = st, bi, bj
+        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
+        if status != OK:
             break
-        if kbad >= 0:
-            status, bad_i = NOT_FINITE, kbad
-            break
-        if mbad >= 0:
-            status, bad_i, done = mwhy, mbad, step + 1
-            break
-        if need:
-            need = False
-        elif d2max > max_disp:
+        if not need and d2max > max_disp:
             max_disp = d2max
         need = d2max > lim2
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
