@@ -69,13 +69,19 @@ from collide.dem import advance, chute_scene, initial_state, suggest_timestep
 _COMPILE_SNIPPET = """
 import time
 t0 = time.perf_counter()
+import numba
 from collide.dem import chute_scene, initial_state, advance, suggest_timestep
+@numba.njit(cache=True)
+def trivial(x):
+    return x + 1.0
 s = chute_scene()
 t1 = time.perf_counter()
+trivial(1.0)  # numba's own first use of a cached function (its floor)
+t2 = time.perf_counter()
 st = initial_state(s)
 advance(s, st, 1, suggest_timestep(s))
-t2 = time.perf_counter()
-print(t1 - t0, t2 - t1)
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
 """
 
 
@@ -94,13 +100,15 @@ def compile_times() -> dict:
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        script = Path(cache) / "first_step.py"  # (numba caches functions of files only)
+        script.write_text(_COMPILE_SNIPPET)
         for label in ("cold", "cached"):
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            res = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env,
+            res = subprocess.run([sys.executable, str(script)], env=env,
                                  capture_output=True, text=True, check=True)
             r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            setup, first = map(float, res.stdout.split())
-            out[label] = {"import_s": setup, "first_step_s": first,
+            setup, floor, first = map(float, res.stdout.split())
+            out[label] = {"import_s": setup, "numba_first_use_s": floor, "first_step_s": first,
                           "process_cpu_s": (r1.ru_utime - r0.ru_utime)
                           + (r1.ru_stime - r0.ru_stime)}
     return out
@@ -264,9 +272,10 @@ def main(argv=None):
         results["compile"] = c = compile_times()
         for k in ("cold", "cached"):
             print(f"compile ({k}{', empty numba cache' if k == 'cold' else ''}): import "
-                  f"{c[k]['import_s']:.2f} s, scene + list + forces + first step "
-                  f"{c[k]['first_step_s']:.2f} s (process CPU {c[k]['process_cpu_s']:.2f} s)",
-                  flush=True)
+                  f"{c[k]['import_s']:.2f} s, numba's first use of a trivial cached function "
+                  f"{c[k]['numba_first_use_s']:.2f} s, then list + forces + first step of the "
+                  f"default scene {c[k]['first_step_s']:.2f} s (process CPU "
+                  f"{c[k]['process_cpu_s']:.2f} s)", flush=True)
     base, dt = settled_base(args.settle)
     print(f"settled 1000-sphere chute, dt = {dt:.4g} s; load {loadavg()}", flush=True)
     hdr = (f"{'N':>8} {'steps':>6} | {'collide':>9} {'/N=1e3':>6} {'LAMMPS':>9} {'ratio':>6} | "
