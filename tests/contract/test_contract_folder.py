@@ -351,7 +351,9 @@ def test_sigint_of_a_cli_run_is_one_line_and_the_folder_resumes(tmp_path):
     from collide.cli import main
 
     out, err_file = tmp_path / "run", tmp_path / "stderr"
-    argv = ["chute", "--particles", "10", "--duration", "100", "--output-interval", "0.01",
+    # (a run much longer than the wait: 100 s simulated took only 7 s with the one-pass
+    # kernel, and a parent descheduled that long on a loaded machine saw it finish)
+    argv = ["chute", "--particles", "10", "--duration", "2000", "--output-interval", "0.01",
             "--checkpoint-interval", "0.05", "--out", str(out), "--no-progress"]
     pid = fork(lambda: main(argv), stderr=err_file)
     deadline = time.time() + 60
