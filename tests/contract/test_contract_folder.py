@@ -260,6 +260,9 @@ def fork(fn, stderr=None):
     pid = os.fork()
     if pid == 0:  # the child
         code = 99
+        # Ctrl-C as in a terminal, even when pytest itself was started in the background
+        # (`cmd &` in a non-interactive shell ignores SIGINT, and Python keeps it ignored)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             if stderr is not None:  # pytest's capture replaced sys.stderr: replace it again
                 sys.stderr = open(stderr, "w", buffering=1)
@@ -351,9 +354,7 @@ def test_sigint_of_a_cli_run_is_one_line_and_the_folder_resumes(tmp_path):
     from collide.cli import main
 
     out, err_file = tmp_path / "run", tmp_path / "stderr"
-    # (a run much longer than the wait: 100 s simulated took only 7 s with the one-pass
-    # kernel, and a parent descheduled that long on a loaded machine saw it finish)
-    argv = ["chute", "--particles", "10", "--duration", "2000", "--output-interval", "0.01",
+    argv = ["chute", "--particles", "10", "--duration", "100", "--output-interval", "0.01",
             "--checkpoint-interval", "0.05", "--out", str(out), "--no-progress"]
     pid = fork(lambda: main(argv), stderr=err_file)
     deadline = time.time() + 60
