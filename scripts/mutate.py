@@ -82,7 +82,9 @@ MODULES = {
     "collide/dem/kernel.py": (10, [DC + "test_restitution_unequal_spheres",
                                    DC + "test_restitution_at_default_step",
                                    DC + "test_elastic_force_is_minus_energy_gradient",
-                                   T + "test_dem_conservation.py", T + "test_dem_neighbours.py"]),
+                                   T + "test_dem_conservation.py", T + "test_dem_neighbours.py",
+                                   # the layout, threads and failure checks (issue 11)
+                                   T + "test_dem_layout.py"]),
     "collide/dem/neighbours.py": (6, [T + "test_dem_neighbours.py"]),
     "collide/dem/simulate.py": (6, [T + "test_dem_collision.py", T + "test_dem_run.py",
                                     T + "test_dem_conservation.py"]),

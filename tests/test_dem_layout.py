@@ -224,8 +224,9 @@ def test_forced_huge_step_stops_with_a_clear_error():
     assert err.state.positions[:, 1].min() > 0.0
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("fault", ["below", "nan", "overlap"])
-def test_failure_checks(fault):
+def test_failure_checks(fault, threads):
     s = chute_scene(n_particles=30, length=1.0, seed=3)
     dt = suggest_timestep(s)
     st = advance(s, initial_state(s), 10, dt)
@@ -244,9 +245,42 @@ def test_failure_checks(fault):
         want = "overlap"
     bad = State(**fields).without_list()
     with pytest.raises(SimulationError, match=want) as info:
-        advance(s, bad, 100, dt)
+        advance(s, bad, 100, dt, threads=threads)
     assert info.value.failure["check"] == want and info.value.failure["step"] == bad.step + 1
     assert info.value.state is bad
     sphere = {"below": 4, "nan": 7, "overlap": None}[fault]
     if sphere is not None:
         assert info.value.failure["sphere"] == sphere  # the user's index, not the list row
+        assert info.value.failure["partner"] is None  # a move has no partner
+    else:
+        assert {info.value.failure["sphere"], info.value.failure["partner"]} == {0, 1}
+
+
+@pytest.mark.parametrize("strips", [2, 3, 4, 7])
+def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, strips):
+    """The threaded kernel defers a sphere iff a row of another strip lists it (a
+    brute-force count over the list); a race between strips would not show in a small
+    run's result (the second thread often starts after the first is done)."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt = flowing
+    st = advance(s, initial_state(s), 200, dt)
+    k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+    n = s.n
+    bounds = np.array([(t * n) // strips for t in range(strips + 1)])
+    defer = np.zeros(n, dtype=np.bool_)
+    rows = np.empty(n, dtype=np.int64)
+    rows_start = np.zeros(strips + 1, dtype=np.int64)
+    K._mark_deferred(k, S.params(s, dt), nbr, bounds, defer, rows, rows_start)
+    strip = np.searchsorted(bounds, np.arange(n), side="right") - 1
+    want = np.zeros(n, dtype=bool)
+    for i in range(n):
+        for j in st.list_index[st.list_start[i]:st.list_start[i + 1]]:
+            if j < n and strip[j] != strip[i]:
+                want[j] = True
+    np.testing.assert_array_equal(defer, want)
+    assert want.sum() > 0
+    for t in range(strips):  # each strip's deferred rows, in order
+        np.testing.assert_array_equal(rows[rows_start[t]:rows_start[t + 1]],
+                                      np.flatnonzero(want & (strip == t)))
