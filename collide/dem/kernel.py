@@ -251,6 +251,18 @@ def _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation):
     return ddx * ddx + ddy * ddy, why
 
 
+@numba.njit(inline="always")
+def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
+    """Sphere i's outcome (of :func:`_finish` or :func:`_move`) folded into a pass's: the
+    largest squared move, the first sphere whose move failed and why, the first whose
+    kick did."""
+    if why != OK and mbad < 0:
+        mbad, mwhy = i, why
+    if kick_bad and kbad < 0:
+        kbad = i
+    return (d2 if d2 > d2max else d2max), mbad, mwhy, kbad
+
+
 @numba.njit(fastmath=_FASTMATH, cache=True)
 def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
@@ -263,11 +275,7 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
         d2, w = _move(k, p, i, k.vel[i, 0], k.vel[i, 1], k.spin[i] if rotation else 0.0,
                       k.acc[i, 0], k.acc[i, 1], k.ang[i] if rotation else 0.0, vp, wp, h,
                       use_vel, rotation)
-        if d2 > d2max:
-            d2max = d2
-        if w != OK and bad < 0:
-            bad = i
-            why = w
+        d2max, bad, why, _ = _record(i, d2, w, False, d2max, bad, why, -1)
     return d2max, bad, why
 
 
@@ -399,13 +407,7 @@ def _sweep(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, store, friction, rotat
         out[i, 1] = 0.0
         out[i, 2] = 0.0
         d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
-        if d2 > d2max:
-            d2max = d2
-        if why != OK and mbad < 0:
-            mbad = i
-            mwhy = why
-        if kb and kbad < 0:
-            kbad = i
+        d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
     return status, bad_i, bad_j, worst, d2max, mbad, mwhy, kbad
 
 
@@ -593,13 +595,7 @@ def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
             forces[u, i, 1] = 0.0
             forces[u, i, 2] = 0.0
         d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
-        if d2 > d2max:
-            d2max = d2
-        if why != OK and mbad < 0:
-            mbad = i
-            mwhy = why
-        if kb and kbad < 0:
-            kbad = i
+        d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
     return d2max, mbad, mwhy, kbad
 
 

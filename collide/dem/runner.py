@@ -253,9 +253,8 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
                                                                      steady_window))
     if dt is not None:
         dt = check.positive("dt", check.number("dt", dt))
-    for name, value in (("frame_every", frame_every), ("threads", threads)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise InputError(f"{name} = {value!r} is invalid: must be an integer >= 1")
+    frame_every = check.integer("frame_every", frame_every, 1)
+    threads = check.integer("threads", threads, 1)
     auto = dt is None and scene.dt is None
     dt = resolve_timestep(scene, dt, force=force)
     accepted = (dt,)  # steps a checkpoint may have been made with
@@ -266,10 +265,10 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
     folder = None if out is None else ResultsFolder(out)
     if folder is None:
         return _run(scene, duration, dt, None, resume, progress, steady_window, accepted,
-                    int(frame_every), int(threads))
+                    frame_every, threads)
     with folder.lock():
         return _run(scene, duration, dt, folder, resume, progress, steady_window, accepted,
-                    int(frame_every), int(threads))
+                    frame_every, threads)
 
 
 def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted, frame_every,
