@@ -64,10 +64,11 @@ class Batch:
     def close(self, kill: bool = False) -> None:
         """Cancel what has not started and wait for the rest; ``kill``: stop them now
         (SIGTERM: a DEM run loses at most what it did since its last checkpoint)."""
-        if self.pool is None:
+        if self.pool is None:  # (never started, or closed already)
             return
-        procs = list(getattr(self.pool, "_processes", {}).values()) if kill else []
-        self.pool.shutdown(wait=not kill, cancel_futures=True)
+        procs = list((getattr(self.pool, "_processes", None) or {}).values()) if kill else []
+        pool, self.pool = self.pool, None
+        pool.shutdown(wait=not kill, cancel_futures=True)
         for proc in procs:  # (the executor has no public way to stop a running job)
             if proc.is_alive():
                 proc.terminate()

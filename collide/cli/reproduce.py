@@ -92,21 +92,18 @@ def _run_scripts(names, directory, out_dir, quick, full, progress, jobs, started
     for name in bar:
         bar.set_postfix_str(name)
         module = load(name, directory)
-        kwargs = {"out_dir": out_dir, "quick": quick}
-        if "full" in inspect.signature(module.main).parameters:
-            kwargs["full"] = full
-        elif full:
-            pass  # size-independent script
-        if "jobs" in inspect.signature(module.main).parameters:
-            kwargs["jobs"] = jobs
-        if name in started:
-            kwargs["started"] = started[name]
+        # what the script's main takes (a size-independent one has no ``full``)
+        offer = {"full": full, "jobs": jobs, "progress": progress, "started": started.get(name)}
+        takes = inspect.signature(module.main).parameters
+        kwargs = {"out_dir": out_dir, "quick": quick,
+                  **{k: v for k, v in offer.items() if k in takes and v is not None}}
         t0 = time.perf_counter()
         module.main(**kwargs)
         times[name] = time.perf_counter() - t0
-        tqdm.write(f"[reproduce] {name}: {times[name]:.1f} s"
-                   + (" (its runs started first, beside the scripts before it)"
-                      if name in started else ""))
+        if progress:  # (--json: stdout holds the JSON only)
+            tqdm.write(f"[reproduce] {name}: {times[name]:.1f} s"
+                       + (" (its runs started first, beside the scripts before it)"
+                          if name in started else ""))
 
 
 def register(sub):

@@ -122,3 +122,64 @@ def test_advance_bad_threads(value):
     s = chute_scene(n_particles=10, length=1.0)
     with pytest.raises(InputError, match="threads"):
         advance(s, initial_state(s), 1, suggest_timestep(s), threads=value)
+
+
+# --- issue 11: run(frame_every=, threads=), the 32-bit list bound, Batch, reproduce -------
+@pytest.mark.parametrize("name", ["frame_every", "threads"])
+@pytest.mark.parametrize("value", [0, -1, 1.5, "x", True, None, math.nan])
+def test_run_bad_frame_every_and_threads(name, value):
+    from collide.dem import chute_scene, run
+
+    s = chute_scene(n_particles=10, length=1.0, duration=0.01, output_interval=0.005,
+                    checkpoint_interval=0.005)
+    with pytest.raises(InputError, match=f"{name} = "):
+        run(s, progress=False, **{name: value})
+
+
+def test_too_many_spheres_for_the_32_bit_list(monkeypatch):
+    """The kernel's int32 list has a bound: beyond it an InputError naming n, never an
+    overflowed index (the bound lowered here to fit a test)."""
+    from collide.dem import chute_scene, initial_state
+    from collide.dem import simulate
+
+    s = chute_scene(n_particles=10, length=1.0)
+    monkeypatch.setattr(simulate, "_MAX_SPHERES", s.n + s.n_base - 1)
+    with pytest.raises(InputError, match="n = .* spheres is invalid"):
+        initial_state(s)
+
+
+@pytest.mark.parametrize("value", [0, -1, 1.5, True])
+def test_batch_bad_jobs(value):
+    import sys
+
+    sys.path.insert(0, str(__import__("_contract").ROOT / "paper_figures"))
+    from _jobs import Batch
+
+    with pytest.raises(InputError, match="jobs"):
+        Batch(abs, [(1,), (2,)], jobs=value)
+
+
+def test_reproduce_error_beside_started_runs_is_one_line(tmp_path, capsys, monkeypatch):
+    """A script failing while the Fig. 2 runs go in their processes: one line, exit 2, and
+    the runs' processes are stopped (not left running after the command returns)."""
+    import multiprocessing
+
+    from collide.cli import reproduce as rep
+
+    real_load = rep.load
+
+    def load(name, directory=None):
+        module = real_load(name, directory)
+        if name == "table1_materials":
+            def broken(**kwargs):
+                raise InputError("material = 'unobtainium' is invalid: must be in the table")
+            monkeypatch.setattr(module, "main", broken)
+        return module
+
+    monkeypatch.setattr(rep, "load", load)
+    for order in ("table1_materials,fig2_density_profile",  # fails while the runs go
+                  "fig2_density_profile,table1_materials"):  # fails after they are done
+        code, out, err = cli(["reproduce", "--quick", "--only", order, "--jobs", "2",
+                              "--out", tmp_path / order[:5], "--json"], capsys)  # no bars
+        assert_one_line(code, out, err, expect=2, names=["material"])
+        assert multiprocessing.active_children() == []
