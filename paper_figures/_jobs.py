@@ -36,6 +36,7 @@ class Batch:
         self.fn, self.tasks = fn, list(tasks)
         self.jobs = default_jobs() if jobs is None else check.integer("jobs", jobs, 1)
         self.pool, self.futures = None, {}
+        self._others = set(multiprocessing.active_children())  # children not ours
         if self.jobs > 1 and len(self.tasks) > 1:
             self.pool = ProcessPoolExecutor(max_workers=min(self.jobs, len(self.tasks)),
                                             mp_context=multiprocessing.get_context("spawn"))
@@ -66,13 +67,21 @@ class Batch:
         (SIGTERM: a DEM run loses at most what it did since its last checkpoint)."""
         if self.pool is None:  # (never started, or closed already)
             return
-        procs = list((getattr(self.pool, "_processes", None) or {}).values()) if kill else []
         pool, self.pool = self.pool, None
-        pool.shutdown(wait=not kill, cancel_futures=True)
-        for proc in procs:  # (the executor has no public way to stop a running job)
-            if proc.is_alive():
-                proc.terminate()
-        for proc in procs:
+        if kill:  # the executor has no public way to stop a running job: stop its
+            # processes (every child started since this batch), then wait for its
+            # manager thread, which may start another meanwhile, and stop that too
+            pool.shutdown(wait=False, cancel_futures=True)
+            self._terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        if kill:
+            self._terminate()
+
+    def _terminate(self) -> None:
+        ours = set(multiprocessing.active_children()) - self._others
+        for proc in ours:
+            proc.terminate()
+        for proc in ours:
             proc.join()
 
 

@@ -163,6 +163,7 @@ def test_reproduce_error_beside_started_runs_is_one_line(tmp_path, capsys, monke
     """A script failing while the Fig. 2 runs go in their processes: one line, exit 2, and
     the runs' processes are stopped (not left running after the command returns)."""
     import multiprocessing
+    import time
 
     from collide.cli import reproduce as rep
 
@@ -177,9 +178,14 @@ def test_reproduce_error_beside_started_runs_is_one_line(tmp_path, capsys, monke
         return module
 
     monkeypatch.setattr(rep, "load", load)
+    before = set(multiprocessing.active_children())  # (other tests' pools may linger)
     for order in ("table1_materials,fig2_density_profile",  # fails while the runs go
                   "fig2_density_profile,table1_materials"):  # fails after they are done
         code, out, err = cli(["reproduce", "--quick", "--only", order, "--jobs", "2",
                               "--out", tmp_path / order[:5], "--json"], capsys)  # no bars
         assert_one_line(code, out, err, expect=2, names=["material"])
-        assert multiprocessing.active_children() == []
+        for _ in range(50):  # stopped within 5 s (the runs themselves take 20 s)
+            if set(multiprocessing.active_children()) <= before:
+                break
+            time.sleep(0.1)
+        assert set(multiprocessing.active_children()) <= before
