@@ -284,3 +284,74 @@ def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, str
     for t in range(strips):  # each strip's deferred rows, in order
         np.testing.assert_array_equal(rows[rows_start[t]:rows_start[t + 1]],
                                       np.flatnonzero(want & (strip == t)))
+
+
+def _kernel_run(s, st, dt, nsteps, block):
+    """``nsteps`` steps of the serial kernel from ``st``, ``block`` steps per pass."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+    res = K.make_advance(*S._flags(s), 1, block)(k, S.params(s, dt), nbr, built, nsteps)
+    return k, res
+
+
+@pytest.fixture(scope="module")
+def wide(flowing):
+    """The flowing 120 spheres tiled 10 times along the flow (1200 spheres, 15 m): long
+    enough for pipelined passes of 8 steps over blocks of 128 rows."""
+    s, dt = flowing
+    L, c = s.length, 10
+    shift = (np.arange(c) * L)[:, None, None] * np.array([1.0, 0.0])
+    return s.replace(positions=np.concatenate(s.positions[None] + shift),
+                     velocities=np.tile(s.velocities, (c, 1)), spins=np.tile(s.spins, c),
+                     radii=np.tile(s.radii, c),
+                     base_positions=np.concatenate(s.base_positions[None] + shift),
+                     base_radii=np.tile(s.base_radii, c), length=L * c), dt
+
+
+@pytest.mark.parametrize("case", ["flow", "fast sphere", "late failure", "first step fails"])
+@pytest.mark.parametrize("block", [3, 8])
+def test_pipelined_passes_are_the_serial_steps(wide, case, block):
+    """Several steps per pass through memory (the steps' sweeps a block of rows apart)
+    give the serial loop's steps bit for bit: over list rebuilds ("flow", 1500 steps);
+    when a sphere crosses skin/2 inside a batch, so the batch is redone step by step
+    ("fast sphere": 1 mm per step, skin/2 = 5 mm); and when a step inside a batch fails
+    ("late failure": max_overlap set so that a compression of the flow exceeds it at a
+    step > 2;
+    "first step fails": an overlap at the call's first step): the same failure,
+    sphere and step, and the same arrays."""
+    s, dt = wide
+    st = advance(s, initial_state(s), 5, dt)
+    fields = st.as_dict()
+    nsteps = 1500 if case == "flow" else 60
+    if case == "fast sphere":
+        fields["velocities"] = st.velocities.copy()
+        fields["velocities"][500] = [1e-3 / dt, 0.0]
+    elif case == "late failure":  # max_overlap between the flow's compressions so far
+        worst = []
+        for m in (2, nsteps):
+            stats = {}
+            advance(s, st, m, dt, stats=stats)
+            worst.append(stats["max_compression"])
+        assert worst[1] > worst[0]
+        s = s.replace(max_overlap=0.5 * (worst[0] + worst[1]))
+    elif case == "first step fails":
+        fields["positions"] = st.positions.copy()
+        fields["positions"][701] = fields["positions"][700] + [0.6 * s.radii[700], 0.0]
+    start = State(**fields)
+    k1, r1 = _kernel_run(s, start, dt, nsteps, 1)
+    kb, rb = _kernel_run(s, start, dt, nsteps, block)
+    for f in kb._fields:
+        np.testing.assert_array_equal(getattr(kb, f), getattr(k1, f), err_msg=f)
+    assert r1[:3] == rb[:3] and r1[4:] == rb[4:]
+    np.testing.assert_array_equal(r1[3][:k1.start[s.n]], rb[3][:kb.start[s.n]])
+    status, done, n_builds = r1[:3]
+    if case == "flow":
+        assert status == 0 and done == nsteps and n_builds >= 3
+    elif case == "fast sphere":
+        assert status == 0 and n_builds >= 2
+    elif case == "late failure":
+        assert status != 0 and 2 < done < nsteps
+    else:
+        assert status != 0 and done == 1
