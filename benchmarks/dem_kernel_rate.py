@@ -11,7 +11,7 @@ Usage::
 The settled 1000-sphere chute of ``dem_throughput.py`` tiled COPIES times along the flow
 (N = 1000 COPIES) is stepped by the compiled kernel (``make_advance``) directly, from
 the same state each round, ``--sphere-steps`` / N steps per call; for each thread count
-(or, serial, each ``--block``: steps per pipelined pass, 1 none; default advance()'s) the
+(and, serial, each ``--block``: steps per pipelined pass, 1 none, 0 chosen by N) the
 median, min and max of the rounds' rates (mobile-sphere steps per wall second) are
 printed, the variants alternating within each round. Alternate the checkouts' processes and compare medians; nothing is asserted.
 """
@@ -48,9 +48,8 @@ def main(argv=None):
     st = advance(s, initial_state(s), 10, dt)
     prm = S.params(s, dt)
     steps = max(1, int(args.sphere_steps / s.n))
-    if args.block is None:  # the kernel that advance() uses
-        fns = {T: (S._advance_fn(s, T) if hasattr(S, "_advance_fn")
-                   else K.make_advance(*S._flags(s), T)) for T in args.threads}
+    if args.block is None:
+        fns = {T: K.make_advance(*S._flags(s), T) for T in args.threads}
     else:
         fns = {f"1 block={b}": K.make_advance(*S._flags(s), 1, b) for b in args.block}
     for fn in fns.values():  # compile or load

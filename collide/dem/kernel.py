@@ -73,8 +73,7 @@ can sweep a block of rows as soon as step n has swept the next block: the serial
 kernel runs 8 steps in one pipelined pass, and each row's data is loaded once for
 all of them. The steps are the serial loop's bit for bit; a batch in which a step
 fails, or needs a rebuild before its last step, is restored and run step by step.
-Measured: +6-21 % at N = 4000-10^6 (benchmarks/dem_kernel_rate.py --block). Runs
-below that N compile the plain loop (:func:`_advance_serial`) only.
+Measured: +6-21 % at N = 4000-10^6 (benchmarks/dem_kernel_rate.py --block).
 
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
@@ -106,7 +105,7 @@ from .. import contact
 from .neighbours import build_list
 from .space import periodic_dx
 
-__all__ = ["Params", "Kernel", "make_advance", "block_steps", "OK", "OVERLAP", "NOT_FINITE", "TUNNEL",
+__all__ = ["Params", "Kernel", "make_advance", "OK", "OVERLAP", "NOT_FINITE", "TUNNEL",
            "BELOW_BASE", "STATUS"]
 
 OK, OVERLAP, NOT_FINITE, TUNNEL, BELOW_BASE = 0, 1, 2, 3, 4
@@ -498,7 +497,7 @@ _BLOCK_MIN_N = 3000
 _BLOCK_ROWS = 128
 
 
-@numba.njit(inline="always")
+@numba.njit(fastmath=_FASTMATH, cache=True)
 def _pipeline(k, p, nbr, kap, vp, wp, out, h, step, nb, nsteps, rows, res, friction,
               rotation, damping):
     """Steps ``step .. step + nb - 1`` in one pass: the rows are cut into blocks of
@@ -507,6 +506,9 @@ def _pipeline(k, p, nbr, kap, vp, wp, out, h, step, nb, nsteps, rows, res, frict
     every row a stage reads, and every sum it adds to, is where the serial loop would
     have it: the steps are the serial loop's, bit for bit. ``res[s]`` receives stage
     s's merged :func:`_sweep` results (first failure in row order, largest values)."""
+    numba.literally(friction)
+    numba.literally(rotation)
+    numba.literally(damping)
     n = p.n
     nblocks = (n + rows - 1) // rows
     for s in range(nb):
@@ -549,56 +551,10 @@ def _keep(k, n, vp, wp, out, save2, save1, back):
             save1[0, i], save1[1, i], save1[2, i] = k.spin[i], k.angp[i], wp[i]
 
 
-def block_steps(n: int) -> int:
-    """Steps per pipelined pass for n mobile spheres (1: none; see :func:`_advance_serial`)."""
-    return _BLOCK_STEPS if n >= _BLOCK_MIN_N else 1
-
-
 @numba.njit(fastmath=_FASTMATH, cache=True)
-def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
-    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
-    numba.literally(friction)
-    numba.literally(rotation)
-    numba.literally(damping)
-    use_vel = damping or friction
-    n = p.n
-    N = k.pos.shape[0]
-    h = 0.5 * p.dt if nsteps > 0 else 0.0
-    vp = np.zeros((N, 2))
-    wp = np.zeros(N)
-    forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
-    kap = _kappas(k, p, nbr)[0]
-    lim2 = (0.5 * p.skin) ** 2
-    n_builds = 0
-    worst = 0.0
-    bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
-    if bad >= 0:
-        return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-    status, bad_i, bad_j, done = OK, -1, -1, 0
-    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
-        # the list is rebuilt before any sphere has moved skin/2
-        if need:
-            nbr = _rebuild(k, p, nbr, vp, wp)
-            n_builds += 1
-            kap = _kappas(k, p, nbr)[0]
-        if step == 0 and use_vel:  # the forces of the given state
-            _copy_velocities(k, vp, wp, n, rotation)
-        drift = step < nsteps
-        st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
-            k, p, 0, n, nbr, kap, vp, wp, forces, h, drift, False, friction, rotation, damping)
-        worst = max(worst, wv)
-        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
-        if status != OK:
-            break
-        if not need and d2max > max_disp:
-            max_disp = d2max
-        need = d2max > lim2
-    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
-
-
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _advance_blocked(k, p, nbr, built, nsteps, block, friction, rotation, damping):
-    """:func:`_advance_serial` with ``block`` steps per pass.
+def _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation, damping):
+    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step,
+    or ``block`` steps per pass.
 
     Pipelined passes. For large N a step streams the arrays through memory; with a
     list whose reach (rows between listed partners, a few columns of cells in the
@@ -607,8 +563,8 @@ def _advance_blocked(k, p, nbr, built, nsteps, block, friction, rotation, dampin
     The list must stay valid for the whole batch, and a failure must be reported at
     its step: the arrays are kept before a batch, and if one of its steps failed, or
     one but the last moved a sphere beyond skin/2 (a rebuild due), they are restored
-    and the batch's steps are run one by one. (A separate function: runs of small N
-    compile the plain loop only.)
+    and the batch's steps are run one by one. ``block`` 0: ``_BLOCK_STEPS`` for
+    n >= ``_BLOCK_MIN_N``, else 1.
     """
     numba.literally(friction)
     numba.literally(rotation)
@@ -620,10 +576,10 @@ def _advance_blocked(k, p, nbr, built, nsteps, block, friction, rotation, dampin
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
     forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
-    K = block
+    K = block if block > 0 else (_BLOCK_STEPS if n >= _BLOCK_MIN_N else 1)
     res = np.zeros((K, 8))
-    save2 = np.empty((4, n, 2))
-    save1 = np.empty((3, n))
+    save2 = np.empty((4, n if K > 1 else 0, 2))
+    save1 = np.empty((3, n if K > 1 else 0))
     kap, reach = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
@@ -644,10 +600,8 @@ def _advance_blocked(k, p, nbr, built, nsteps, block, friction, rotation, dampin
             since, moved = 0, 0.0
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
-        nb = 1
         rows = max(reach, _BLOCK_ROWS)
-        if step >= single_until and (K + 1) * rows <= n:
-            nb = min(K, nsteps - step)
+        nb = min(K, nsteps - step) if step >= single_until and (K + 1) * rows <= n else 1
         # a rebuild likely due within the batch (the largest move grows about linearly):
         # step one by one instead of redoing the batch
         if nb > 1 and since > 0 and moved * (1.0 + 1.5 * nb / since) > 0.5 * p.skin:
@@ -861,7 +815,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
 
 @lru_cache(maxsize=None)
 def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1,
-                 block: int = 1):
+                 block: int = 0):
     """The compiled multi-step integrator for one choice of terms and threads.
 
     ``advance(k, p, nbr, built, nsteps)`` advances the :class:`Kernel` record ``k``
@@ -875,28 +829,19 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     (worst: the largest compression / smaller radius seen; bad_i, bad_j rows of ``k``);
     on failure the arrays hold the failed step and the caller discards them.
     ``threads >= 2`` compiles the parallel kernel (see the module docstring).
-    ``block``: steps per pipelined pass of the serial kernel (1: none;
-    :func:`block_steps` chooses by N); the results do not depend on it.
+    ``block``: steps per pipelined pass of the serial kernel (0: chosen by N, see
+    :func:`_advance_serial`; 1: none); the results do not depend on it.
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
     threads, block = int(threads), int(block)
-    if block < 1:
-        raise ValueError(f"block = {block} is invalid: must be an integer >= 1")
-
-    if threads <= 1 and block == 1:
-        @numba.njit(cache=True, fastmath=_FASTMATH)
-        def advance_serial(k, p, nbr, built, nsteps):
-            return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
-
-        return advance_serial
 
     if threads <= 1:
         @numba.njit(cache=True, fastmath=_FASTMATH)
-        def advance_blocked(k, p, nbr, built, nsteps):
-            return _advance_blocked(k, p, nbr, built, nsteps, block, friction, rotation,
-                                    damping)
+        def advance_serial(k, p, nbr, built, nsteps):
+            return _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation,
+                                   damping)
 
-        return advance_blocked
+        return advance_serial
 
     @numba.njit(cache=True, fastmath=_FASTMATH, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
