@@ -3,7 +3,7 @@
 Usage::
 
     OMP_NUM_THREADS=1 python benchmarks/dem_kernel_rate.py COPIES [--threads 1 2]
-        [--block 1 8] [--sphere-steps 2e7] [--rounds 3]
+        [--sphere-steps 2e7] [--rounds 3]
     # another checkout's kernel on the same state, e.g. 0.2.0's:
     git worktree add /tmp/old 58b1224
     OMP_NUM_THREADS=1 PYTHONPATH=/tmp/old python benchmarks/dem_kernel_rate.py 64
@@ -11,9 +11,8 @@ Usage::
 The settled 1000-sphere chute of ``dem_throughput.py`` tiled COPIES times along the flow
 (N = 1000 COPIES) is stepped by the compiled kernel (``make_advance``) directly, from
 the same state each round, ``--sphere-steps`` / N steps per call; for each thread count
-(and, serial, each ``--block``: steps per pipelined pass, 1 none, 0 chosen by N) the
-median, min and max of the rounds' rates (mobile-sphere steps per wall second) are
-printed, the variants alternating within each round. Alternate the checkouts' processes and compare medians; nothing is asserted.
+the median, min and max of the rounds' rates (mobile-sphere steps per wall second) are
+printed. Alternate the checkouts' processes and compare medians; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -34,8 +33,6 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("copies", type=int)
     p.add_argument("--threads", type=int, nargs="+", default=[1])
-    p.add_argument("--block", type=int, nargs="+", default=None,
-                   help="serial kernel only: steps per pipelined pass (older checkouts: omit)")
     p.add_argument("--sphere-steps", type=float, default=2e7)
     p.add_argument("--rounds", type=int, default=3)
     args = p.parse_args(argv)
@@ -48,10 +45,7 @@ def main(argv=None):
     st = advance(s, initial_state(s), 10, dt)
     prm = S.params(s, dt)
     steps = max(1, int(args.sphere_steps / s.n))
-    if args.block is None:
-        fns = {T: K.make_advance(*S._flags(s), T) for T in args.threads}
-    else:
-        fns = {f"1 block={b}": K.make_advance(*S._flags(s), 1, b) for b in args.block}
+    fns = {T: K.make_advance(*S._flags(s), T) for T in args.threads}
     for fn in fns.values():  # compile or load
         k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
         fn(k, prm, nbr, built, 2)

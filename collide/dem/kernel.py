@@ -66,15 +66,6 @@ reads and writes each sphere's data once: for large N the kernel streams its arr
 benchmarks/dem_throughput.py). Inside a call ``acc`` and ``ang`` live in ``accp``
 and ``angp``; they are stored at the end of the call.
 
-Several steps per pass (:func:`_advance_serial`, N >= 3000). Listed partners are at
-most the list's *reach* apart in rows (about 3 columns of cells, the periodic seam
-included, in the folded column order of :mod:`collide.dem.neighbours`). So step n + 1
-can sweep a block of rows as soon as step n has swept the next block: the serial
-kernel runs 8 steps in one pipelined pass, and each row's data is loaded once for
-all of them. The steps are the serial loop's bit for bit; a batch in which a step
-fails, or needs a rebuild before its last step, is restored and run step by step.
-Measured: +6-21 % at N = 4000-10^6 (benchmarks/dem_kernel_rate.py --block).
-
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
 before the overlap check sees it: tunnelling), a centre below the lowest base centre
@@ -291,18 +282,13 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
 @numba.njit(fastmath=_FASTMATH, cache=True)
 def _kappas(k, p, nbr):
     """The Hertz prefactor kappa (eq. 2) of every listed pair, in list order (computed
-    at each build instead of at each contact and step: +10 % at N = 1000), and the
-    list's reach: the largest j - i of a listed mobile pair (rows)."""
+    at each build instead of at each contact and step: +10 % at N = 1000)."""
     kap = np.empty(nbr.size)
-    reach = 0
     for i in range(p.n):
         ri = k.radii[i]
         for m in range(k.start[i], k.start[i + 1]):
-            j = nbr[m]
-            kap[m] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[j]))
-            if j < p.n and j - i > reach:
-                reach = j - i
-    return kap, reach
+            kap[m] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[nbr[m]]))
+    return kap
 
 
 @numba.njit(inline="always")
@@ -490,82 +476,9 @@ def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
     return OK, -1, -1, step
 
 
-#: Pipelined sweeps (see :func:`_advance_serial`): steps per pass through memory, the
-#: smallest N that uses them (smaller runs stay in cache), and the smallest block [rows].
-_BLOCK_STEPS = 8
-_BLOCK_MIN_N = 3000
-_BLOCK_ROWS = 128
-
-
 @numba.njit(fastmath=_FASTMATH, cache=True)
-def _pipeline(k, p, nbr, kap, vp, wp, out, h, step, nb, nsteps, rows, res, friction,
-              rotation, damping):
-    """Steps ``step .. step + nb - 1`` in one pass: the rows are cut into blocks of
-    ``rows``, and at each tick stage s (step + s) sweeps block t - s, the stages in
-    order. With ``rows`` >= the list's reach (no listed pair is further apart in rows)
-    every row a stage reads, and every sum it adds to, is where the serial loop would
-    have it: the steps are the serial loop's, bit for bit. ``res[s]`` receives stage
-    s's merged :func:`_sweep` results (first failure in row order, largest values)."""
-    numba.literally(friction)
-    numba.literally(rotation)
-    numba.literally(damping)
-    n = p.n
-    nblocks = (n + rows - 1) // rows
-    for s in range(nb):
-        res[s, 0], res[s, 1], res[s, 2], res[s, 3] = OK, -1, -1, 0.0
-        res[s, 4], res[s, 5], res[s, 6], res[s, 7] = 0.0, -1, OK, -1
-    for t in range(nblocks + nb - 1):
-        for s in range(nb):
-            b = t - s
-            if b < 0 or b >= nblocks:
-                continue
-            lo = b * rows
-            st, bi, bj, wv, d2, mb, mw, kb = _sweep(
-                k, p, lo, min(n, lo + rows), nbr, kap, vp, wp, out, h, step + s < nsteps,
-                False, friction, rotation, damping)
-            if res[s, 0] == OK and st != OK:
-                res[s, 0], res[s, 1], res[s, 2] = st, bi, bj
-            res[s, 3] = max(res[s, 3], wv)
-            res[s, 4] = max(res[s, 4], d2)
-            if res[s, 5] < 0 and mb >= 0:
-                res[s, 5], res[s, 6] = mb, mw
-            if res[s, 7] < 0 and kb >= 0:
-                res[s, 7] = kb
-
-
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _keep(k, n, vp, wp, out, save2, save1, back):
-    """Copy the arrays a step changes (``back``: restore them, and clear ``out``)."""
-    for i in range(n):
-        for c in range(2):
-            if back:
-                k.pos[i, c], k.vel[i, c] = save2[0, i, c], save2[1, i, c]
-                k.accp[i, c], vp[i, c] = save2[2, i, c], save2[3, i, c]
-            else:
-                save2[0, i, c], save2[1, i, c] = k.pos[i, c], k.vel[i, c]
-                save2[2, i, c], save2[3, i, c] = k.accp[i, c], vp[i, c]
-        if back:
-            k.spin[i], k.angp[i], wp[i] = save1[0, i], save1[1, i], save1[2, i]
-            out[i, 0] = out[i, 1] = out[i, 2] = 0.0
-        else:
-            save1[0, i], save1[1, i], save1[2, i] = k.spin[i], k.angp[i], wp[i]
-
-
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation, damping):
-    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step,
-    or ``block`` steps per pass.
-
-    Pipelined passes. For large N a step streams the arrays through memory; with a
-    list whose reach (rows between listed partners, a few columns of cells in the
-    folded order) is short, :func:`_pipeline` runs ``block`` steps in one pass, their
-    sweeps a block of rows apart, so each row's data is loaded once for all of them.
-    The list must stay valid for the whole batch, and a failure must be reported at
-    its step: the arrays are kept before a batch, and if one of its steps failed, or
-    one but the last moved a sphere beyond skin/2 (a rebuild due), they are restored
-    and the batch's steps are run one by one. ``block`` 0: ``_BLOCK_STEPS`` for
-    n >= ``_BLOCK_MIN_N``, else 1.
-    """
+def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
+    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
@@ -576,11 +489,7 @@ def _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation, damping
     vp = np.zeros((N, 2))
     wp = np.zeros(N)
     forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
-    K = block if block > 0 else (_BLOCK_STEPS if n >= _BLOCK_MIN_N else 1)
-    res = np.zeros((K, 8))
-    save2 = np.empty((4, n if K > 1 else 0, 2))
-    save1 = np.empty((3, n if K > 1 else 0))
-    kap, reach = _kappas(k, p, nbr)
+    kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -588,55 +497,24 @@ def _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation, damping
     if bad >= 0:
         return why, 1, 0, nbr, 0.0, bad, -1, 0.0
     status, bad_i, bad_j, done = OK, -1, -1, 0
-    step = 1 if nsteps > 0 else 0
-    single_until = 0  # steps before this one are run one by one (a batch failed)
-    since, moved = 0, 0.0  # steps since the build (in this call), the largest move then
-    while step <= nsteps:
+    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
         # the list is rebuilt before any sphere has moved skin/2
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
-            kap, reach = _kappas(k, p, nbr)
-            since, moved = 0, 0.0
+            kap = _kappas(k, p, nbr)
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
-        rows = max(reach, _BLOCK_ROWS)
-        nb = min(K, nsteps - step) if step >= single_until and (K + 1) * rows <= n else 1
-        # a rebuild likely due within the batch (the largest move grows about linearly):
-        # step one by one instead of redoing the batch
-        if nb > 1 and since > 0 and moved * (1.0 + 1.5 * nb / since) > 0.5 * p.skin:
-            nb = 1
-        if nb > 1:  # (the flag is computed: a constant would compile _keep twice)
-            _keep(k, n, vp, wp, forces, save2, save1, nb < 1)
-        else:
-            nb, rows = 1, max(n, 1)
-        _pipeline(k, p, nbr, kap, vp, wp, forces, h, step, nb, nsteps, rows, res, friction,
-                  rotation, damping)
-        ok = True
-        for s in range(nb):
-            status, bad_i, bad_j, done = _outcome(
-                step + s, int(res[s, 0]), int(res[s, 1]), int(res[s, 2]), int(res[s, 7]),
-                int(res[s, 5]), int(res[s, 6]))
-            if status != OK or (s < nb - 1 and res[s, 4] > lim2):
-                ok = False
-                break
-        if not ok and nb > 1:  # run these steps one by one
-            _keep(k, n, vp, wp, forces, save2, save1, nb > 1)
-            single_until = step + nb
-            status = OK
-            need = False  # (the list of this step is built)
-            continue
-        for s in range(nb):
-            worst = max(worst, res[s, 3])
+        drift = step < nsteps
+        st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
+            k, p, 0, n, nbr, kap, vp, wp, forces, h, drift, False, friction, rotation, damping)
+        worst = max(worst, wv)
+        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
         if status != OK:
             break
-        for s in range(nb):
-            if not (need and s == 0) and res[s, 4] > max_disp:
-                max_disp = res[s, 4]
-        need = res[nb - 1, 4] > lim2
-        step += nb
-        since += nb
-        moved = np.sqrt(res[nb - 1, 4])
+        if not need and d2max > max_disp:
+            max_disp = d2max
+        need = d2max > lim2
     return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
 
@@ -761,7 +639,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     rows = np.empty(n, dtype=np.int64)
     rows_start = np.zeros(T + 1, dtype=np.int64)
     res = np.zeros((T, 8))  # per strip: the results of _sweep and _finish_deferred
-    kap = _kappas(k, p, nbr)[0]
+    kap = _kappas(k, p, nbr)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -775,7 +653,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
-            kap = _kappas(k, p, nbr)[0]
+            kap = _kappas(k, p, nbr)
             _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
@@ -814,8 +692,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
 
 
 @lru_cache(maxsize=None)
-def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1,
-                 block: int = 0):
+def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1):
     """The compiled multi-step integrator for one choice of terms and threads.
 
     ``advance(k, p, nbr, built, nsteps)`` advances the :class:`Kernel` record ``k``
@@ -829,17 +706,14 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     (worst: the largest compression / smaller radius seen; bad_i, bad_j rows of ``k``);
     on failure the arrays hold the failed step and the caller discards them.
     ``threads >= 2`` compiles the parallel kernel (see the module docstring).
-    ``block``: steps per pipelined pass of the serial kernel (0: chosen by N, see
-    :func:`_advance_serial`; 1: none); the results do not depend on it.
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
-    threads, block = int(threads), int(block)
+    threads = int(threads)
 
     if threads <= 1:
         @numba.njit(cache=True, fastmath=_FASTMATH)
         def advance_serial(k, p, nbr, built, nsteps):
-            return _advance_serial(k, p, nbr, built, nsteps, block, friction, rotation,
-                                   damping)
+            return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
 
         return advance_serial
 

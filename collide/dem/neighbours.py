@@ -13,11 +13,8 @@ Cells are at least ``2 R_max + skin`` wide, so the 3 x 3 cells around a sphere
 hold all its partners. In y the grid spans the spheres' current range (capped
 at ``max_rows`` rows and at about 4 cells per sphere: spheres beyond share the
 last row, which stays correct). Cells are numbered column by column along the
-flow, the columns *folded* (:func:`fold`: 0, ncx - 1, 1, ncx - 2, ...; ``c =
-fold(ix) * ncy + iy``): a chute is long and shallow, so this keeps the partners of
-a sphere within a few columns' worth of rows of it, across the periodic seam too
-(neighbouring columns are at most two apart in the order). The kernel's pipelined
-sweep relies on that short reach (:mod:`collide.dem.kernel`).
+flow (``c = ix * ncy + iy``): a chute is long and shallow, so this keeps the
+partners of a sphere within a few columns' worth of rows of it.
 
 Memory order. :func:`build_list` can also return the cell order of the mobile
 spheres (``perm``, new row -> old row) and build the list for that order: the
@@ -33,20 +30,12 @@ import numpy as np
 
 from .space import periodic_dx, wrap_x
 
-__all__ = ["build_cells", "build_list", "build_verlet", "fold", "min_length"]
+__all__ = ["build_cells", "build_list", "build_verlet", "min_length"]
 
 
 def min_length(radii_max: float, skin: float) -> float:
     """Shortest period for which the minimum image of every listed pair is unique [m]."""
     return 2.0 * (2.0 * radii_max + skin)
-
-
-@numba.njit(inline="always", cache=True)
-def fold(ix, ncx):
-    """Position of column ``ix`` of ``ncx`` in the folded order 0, ncx - 1, 1, ncx - 2, ...
-    (columns next to each other, the periodic seam included, are at most 2 apart)."""
-    h = (ncx + 1) // 2
-    return 2 * ix if ix < h else 2 * (ncx - 1 - ix) + 1
 
 
 @numba.njit(cache=True)
@@ -71,7 +60,7 @@ def build_cells(pos, length, cell_min, max_rows):
     ymin, cy : float
         Bottom of the grid and row height [m].
     cell_start : ndarray, shape (ncx * ncy + 1,)
-        Sphere indices of cell ``c = fold(ix, ncx) * ncy + iy`` are
+        Sphere indices of cell ``c = ix * ncy + iy`` are
         ``order[cell_start[c]:cell_start[c + 1]]``, ascending.
     order : ndarray, shape (N,)
     """
@@ -94,7 +83,7 @@ def build_cells(pos, length, cell_min, max_rows):
     for i in range(N):
         ix = min(int(pos[i, 0] / cx), ncx - 1)
         iy = min(int((pos[i, 1] - ymin) / cy), ncy - 1)
-        c = fold(ix, ncx) * ncy + iy
+        c = ix * ncy + iy
         cell_of[i] = c
         counts[c + 1] += 1
     for c in range(ncx * ncy):
@@ -149,21 +138,10 @@ def build_list(pos, radii, n_mobile, length, skin, max_rows, start, nbr, reorder
         ri = radii[o] + skin
         ix = min(int(x_i / cx), ncx - 1)
         iy = min(int((y_i - ymin) / cy), ncy - 1)
-        # the (up to) 3 columns around ix in the order of their cells, so that the
-        # row's partners come out sorted
-        f0 = fold((ix - 1) % ncx, ncx) if ncx >= 3 else 0
-        f1 = fold(ix, ncx) if ncx >= 3 else 1
-        f2 = fold((ix + 1) % ncx, ncx) if ncx >= 3 else 2
-        if f0 > f1:
-            f0, f1 = f1, f0
-        if f1 > f2:
-            f1, f2 = f2, f1
-        if f0 > f1:
-            f0, f1 = f1, f0
         for kx in range(span_x):
-            f = f0 if kx == 0 else (f1 if kx == 1 else f2)
+            col = (ix - 1 + kx) % ncx if ncx >= 3 else kx
             for ky in range(max(iy - 1, 0), min(iy + 2, ncy)):
-                c = f * ncy + ky
+                c = col * ncy + ky
                 for k in range(cell_start[c], cell_start[c + 1]):
                     q = order[k]
                     j = new[q]
