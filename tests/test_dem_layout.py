@@ -284,3 +284,55 @@ def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, str
     for t in range(strips):  # each strip's deferred rows, in order
         np.testing.assert_array_equal(rows[rows_start[t]:rows_start[t + 1]],
                                       np.flatnonzero(want & (strip == t)))
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads):
+    """Several spheres fail in the same step (non-finite spins: their kicks, found in
+    the step's sweep, and their partners' through the friction): the threaded kernel
+    names the sphere the serial kernel names (the first in list order), also when one
+    of them is deferred (partnered across strips, finished after its strip's sweep).
+    Random subsets; a deferred one is among them."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt = flowing
+    st = advance(s, initial_state(s), 200, dt)
+    n = s.n
+    k, nbr, _ = S._kernel(s, S.Arrays.of(s), st)
+    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+    defer = np.zeros(n, dtype=np.bool_)
+    K._mark_deferred(k, S.params(s, dt), nbr, bounds, defer, np.empty(n, dtype=np.int64),
+                     np.zeros(threads + 1, dtype=np.int64))
+    deferred_users = k.order[np.flatnonzero(defer)]  # user indices
+    rng = np.random.default_rng(threads)
+    for trial in range(12):
+        bad = rng.choice(n, size=4, replace=False)
+        bad[0] = deferred_users[trial % deferred_users.size]
+        spins = st.spins.copy()
+        spins[bad] = np.nan
+        start = dataclasses.replace(st, spins=spins)
+        fails = []
+        for T in (1, threads):
+            with pytest.raises(SimulationError) as info:
+                advance(s, start, 5, dt, threads=T)
+            fails.append({key: info.value.failure[key]
+                          for key in ("check", "step", "sphere", "partner")})
+        assert fails[0]["check"] == "not finite" and fails[0]["step"] == st.step + 1
+        assert fails[1] == fails[0], (trial, bad)
+
+
+@pytest.mark.parametrize("field", ["accelerations", "angular_accelerations",
+                                   "previous_accelerations", "previous_angular_accelerations"])
+def test_non_finite_accelerations_are_refused(flowing, field):
+    """A state whose accelerations are not finite is refused, naming the field and the
+    sphere (a NaN previous acceleration made a NaN predicted velocity, whose damping and
+    friction forces the kernel clipped to zero: a silently wrong step)."""
+    from collide.errors import InputError
+
+    s, dt = flowing
+    st = advance(s, initial_state(s), 5, dt)
+    a = getattr(st, field).copy()
+    a[17] = np.inf if a.ndim == 1 else [0.0, np.nan]
+    with pytest.raises(InputError, match=f"state.{field} is not finite for sphere 17"):
+        advance(s, dataclasses.replace(st, **{field: a}), 5, dt)

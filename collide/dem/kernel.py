@@ -550,13 +550,21 @@ def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
 
 
 @numba.njit(inline="always")
+def _before(i, j):
+    """Whether failing row i (-1: none) comes before failing row j, as in one sweep."""
+    return i >= 0 and (j < 0 or i <= j)
+
+
+@numba.njit(inline="always")
 def _merge(a, b):
-    """Two results of :func:`_sweep` as one (the first failure, the largest values)."""
-    first = a[0] != OK or b[0] == OK
-    return ((a[0], a[1], a[2]) if first else (b[0], b[1], b[2])) + (
+    """Two results of :func:`_sweep` as one: the largest values, and for each check the
+    failure of the lower row (the one the serial sweep meets first, whatever the order
+    of a and b; an overlap's row is its pair's i)."""
+    pair_a = _before(a[1] if a[0] != OK else -1, b[1] if b[0] != OK else -1)
+    return ((a[0], a[1], a[2]) if pair_a or b[0] == OK else (b[0], b[1], b[2])) + (
         max(a[3], b[3]), max(a[4], b[4])) + (
-        (a[5], a[6]) if a[5] >= 0 or b[5] < 0 else (b[5], b[6])) + (
-        a[7] if a[7] >= 0 else b[7],)
+        (a[5], a[6]) if _before(a[5], b[5]) or b[5] < 0 else (b[5], b[6])) + (
+        a[7] if _before(a[7], b[7]) or b[7] < 0 else b[7],)
 
 
 @numba.njit(inline="always")
@@ -668,9 +676,11 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             d2, mb, mw, kb = _strip_finish(k, p, rows[rows_start[t]:rows_start[t + 1]],
                                            forces, vp, wp, h, drift, use_vel, rotation)
             res[t, 4] = max(res[t, 4], d2)
-            if res[t, 5] < 0 and mb >= 0:
+            # the first failing row, as in the serial sweep (a deferred sphere may come
+            # before a row of its strip's sweep)
+            if _before(mb, int(res[t, 5])):
                 res[t, 5], res[t, 6] = mb, mw
-            if res[t, 7] < 0 and kb >= 0:
+            if _before(kb, int(res[t, 7])):
                 res[t, 7] = kb
         st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
         for t in range(T):

@@ -327,6 +327,13 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
         raise InputError(f"threads = {threads!r} is invalid: must be an integer >= 1")
     threads = int(threads)
+    for f in SPHERE_FIELDS[3:]:  # (positions, velocities, spins: the kernel's own check)
+        bad = np.flatnonzero(~np.isfinite(getattr(state, f)).reshape(len(state.positions), -1)
+                             .all(axis=1))
+        if bad.size:
+            raise InputError(f"state.{f} is not finite for sphere {int(bad[0])}: the kernel "
+                             "would clip its force to zero (a state's accelerations must be "
+                             "finite)")
     arrays = Arrays.of(scene) if arrays is None else arrays
     n = scene.n
     k, nbr, built = _kernel(scene, arrays, state, nbr_capacity)
