@@ -286,13 +286,16 @@ def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, str
                                       np.flatnonzero(want & (strip == t)))
 
 
+@pytest.mark.parametrize("fault", ["spin", "overlap"])
 @pytest.mark.parametrize("threads", [2, 3])
-def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads):
-    """Several spheres fail in the same step (non-finite spins: their kicks, found in
-    the step's sweep, and their partners' through the friction): the threaded kernel
-    names the sphere the serial kernel names (the first in list order), also when one
-    of them is deferred (partnered across strips, finished after its strip's sweep).
-    Random subsets; a deferred one is among them."""
+def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault):
+    """Several spheres fail in the same step: the threaded kernel names the sphere (and
+    partner) the serial kernel names (the first in list order), also when one of them
+    is deferred (partnered across strips, finished after its strip's sweep). "spin":
+    non-finite spins (their kicks fail in the step's sweep, and their partners' through
+    the friction); "overlap": each of the chosen spheres moved into a neighbour by 0.6
+    of its radius (several pairs beyond max_overlap). Random sets of 6 spheres, a
+    deferred one among them."""
     from collide.dem import kernel as K
     from collide.dem import simulate as S
 
@@ -306,19 +309,30 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads):
                      np.zeros(threads + 1, dtype=np.int64))
     deferred_users = k.order[np.flatnonzero(defer)]  # user indices
     rng = np.random.default_rng(threads)
-    for trial in range(12):
-        bad = rng.choice(n, size=4, replace=False)
+    for trial in range(24):
+        bad = rng.choice(n, size=6, replace=False)
         bad[0] = deferred_users[trial % deferred_users.size]
-        spins = st.spins.copy()
-        spins[bad] = np.nan
-        start = dataclasses.replace(st, spins=spins)
+        if fault == "spin":
+            spins = st.spins.copy()
+            spins[bad] = np.nan
+            start = dataclasses.replace(st, spins=spins)
+        else:
+            pos = st.positions.copy()
+            for i in bad:
+                d = np.hypot(*(st.positions - st.positions[i]).T)
+                d[i] = np.inf
+                j = int(np.argmin(d))
+                u = (st.positions[i] - st.positions[j]) / d[j]
+                pos[i] = st.positions[j] + u * (s.radii[i] + s.radii[j] - 0.6 * s.radii[i])
+            start = dataclasses.replace(st, positions=pos)
         fails = []
         for T in (1, threads):
             with pytest.raises(SimulationError) as info:
                 advance(s, start, 5, dt, threads=T)
             fails.append({key: info.value.failure[key]
                           for key in ("check", "step", "sphere", "partner")})
-        assert fails[0]["check"] == "not finite" and fails[0]["step"] == st.step + 1
+        want = "not finite" if fault == "spin" else "overlap"
+        assert fails[0]["check"] == want and fails[0]["step"] == st.step + 1
         assert fails[1] == fails[0], (trial, bad)
 
 
