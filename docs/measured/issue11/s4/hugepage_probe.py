@@ -1,8 +1,12 @@
 # Probe (session 4): the kernel's arrays on 2 MB transparent huge pages (each copied to a
 # 2 MB-aligned slice of a 6 MB NumPy buffer, which NumPy madvises) against plain arrays.
 # OMP_NUM_THREADS=1 python docs/measured/issue11/s4/hugepage_probe.py COPIES
-import sys, time, numpy as np
-sys.path.insert(0, '/work/main/benchmarks')
+import sys
+import time
+
+import numpy as np
+from pathlib import Path
+sys.path.insert(0, str(Path(__file__).resolve().parents[4] / 'benchmarks'))
 from dem_throughput import settled_base, tiled
 from collide.dem import advance, initial_state
 from collide.dem import kernel as K, simulate as S
