@@ -105,13 +105,14 @@ def number(name, value) -> float:
 
 def integer(name, value, lo=None, hi=None) -> int:
     """An integer (not bool, not a float) with lo <= value <= hi."""
+    rng = ("" if lo is None and hi is None else f" >= {lo}" if hi is None
+           else f" <= {hi}" if lo is None else f" in [{lo}, {hi}]")
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"{name} = {value!r} is invalid: must be an integer "
+        raise InputError(f"{name} = {value!r} is invalid: must be an integer{rng} "
                          f"(got {type(value).__name__})")
     value = int(value)
     if (lo is not None and value < lo) or (hi is not None and value > hi):
-        rng = (f">= {lo}" if hi is None else f"<= {hi}" if lo is None else f"in [{lo}, {hi}]")
-        raise InputError(f"{name} = {value!r} is invalid: must be an integer {rng}")
+        raise InputError(f"{name} = {value!r} is invalid: must be an integer{rng}")
     return value
 
 

@@ -324,9 +324,7 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 0:
         raise InputError(f"nsteps = {nsteps!r} is invalid: must be an integer >= 0")
     nsteps = int(nsteps)
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise InputError(f"threads = {threads!r} is invalid: must be an integer >= 1")
-    threads = int(threads)
+    threads = check.integer("threads", threads, 1)
     for f in SPHERE_FIELDS[3:]:  # (positions, velocities, spins: the kernel's own check)
         bad = np.flatnonzero(~np.isfinite(getattr(state, f)).reshape(len(state.positions), -1)
                              .all(axis=1))
