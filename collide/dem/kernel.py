@@ -551,20 +551,20 @@ def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
 
 @numba.njit(inline="always")
 def _before(i, j):
-    """Whether failing row i (-1: none) comes before failing row j, as in one sweep."""
-    return i >= 0 and (j < 0 or i <= j)
+    """Whether failing row i comes before failing row j (-1: none), as in one sweep."""
+    return i >= 0 and (j < 0 or i < j)
 
 
 @numba.njit(inline="always")
 def _merge(a, b):
-    """Two results of :func:`_sweep` as one: the largest values, and for each check the
-    failure of the lower row (the one the serial sweep meets first, whatever the order
-    of a and b; an overlap's row is its pair's i)."""
-    pair_a = _before(a[1] if a[0] != OK else -1, b[1] if b[0] != OK else -1)
-    return ((a[0], a[1], a[2]) if pair_a or b[0] == OK else (b[0], b[1], b[2])) + (
+    """Two results of :func:`_sweep` (of different rows) as one: the largest values,
+    and for each check the failure of the lower row, the one the serial sweep meets
+    first, whatever the order of a and b (an overlap's row is its pair's i)."""
+    pair_b = _before(b[1] if b[0] != OK else -1, a[1] if a[0] != OK else -1)
+    return ((b[0], b[1], b[2]) if pair_b else (a[0], a[1], a[2])) + (
         max(a[3], b[3]), max(a[4], b[4])) + (
-        (a[5], a[6]) if _before(a[5], b[5]) or b[5] < 0 else (b[5], b[6])) + (
-        a[7] if _before(a[7], b[7]) or b[7] < 0 else b[7],)
+        (b[5], b[6]) if _before(b[5], a[5]) else (a[5], a[6])) + (
+        b[7] if _before(b[7], a[7]) else a[7],)
 
 
 @numba.njit(inline="always")

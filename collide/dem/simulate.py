@@ -326,12 +326,11 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     nsteps = int(nsteps)
     threads = check.integer("threads", threads, 1)
     for f in SPHERE_FIELDS[3:]:  # (positions, velocities, spins: the kernel's own check)
-        bad = np.flatnonzero(~np.isfinite(getattr(state, f)).reshape(len(state.positions), -1)
-                             .all(axis=1))
+        bad = np.argwhere(~np.isfinite(getattr(state, f)))
         if bad.size:
-            raise InputError(f"state.{f} is not finite for sphere {int(bad[0])}: the kernel "
-                             "would clip its force to zero (a state's accelerations must be "
-                             "finite)")
+            raise InputError(f"state.{f} is not finite for sphere {int(bad[0, 0])}: the "
+                             "kernel would clip its force to zero (a state's accelerations "
+                             "must be finite)")
     arrays = Arrays.of(scene) if arrays is None else arrays
     n = scene.n
     k, nbr, built = _kernel(scene, arrays, state, nbr_capacity)
