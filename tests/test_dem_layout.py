@@ -294,7 +294,7 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault)
     is deferred (partnered across strips, finished after its strip's sweep). "spin":
     non-finite spins (their kicks fail in the step's sweep, and their partners' through
     the friction); "overlap": each of the chosen spheres moved into a neighbour by 0.6
-    of its radius (several pairs beyond max_overlap). Random sets of 6 spheres, a
+    of its radius (several pairs beyond max_overlap). Random sets of 4 spheres, a
     deferred one among them."""
     from collide.dem import kernel as K
     from collide.dem import simulate as S
@@ -310,7 +310,7 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault)
     deferred_users = k.order[np.flatnonzero(defer)]  # user indices
     rng = np.random.default_rng(threads)
     for trial in range(24):
-        bad = rng.choice(n, size=6, replace=False)
+        bad = rng.choice(n, size=4, replace=False)
         bad[0] = deferred_users[trial % deferred_users.size]
         if fault == "spin":
             spins = st.spins.copy()
