@@ -124,6 +124,28 @@ def test_advance_bad_threads(value):
         advance(s, initial_state(s), 1, suggest_timestep(s), threads=value)
 
 
+@pytest.mark.parametrize("field", ["accelerations", "angular_accelerations",
+                                   "previous_accelerations", "previous_angular_accelerations"])
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_advance_non_finite_state_accelerations(field, value, threads):
+    """A state whose accelerations are not finite: an InputError naming the field and
+    the sphere (before: a NaN previous acceleration became a zero force), on both
+    kernels; a finite state beside it still steps."""
+    import dataclasses
+
+    from collide.dem import advance, chute_scene, initial_state, suggest_timestep
+
+    s = chute_scene(n_particles=10, length=1.0)
+    dt = suggest_timestep(s)
+    st = initial_state(s)
+    a = getattr(st, field).copy()
+    a[3] = value
+    with pytest.raises(InputError, match=f"state.{field} is not finite for sphere 3"):
+        advance(s, dataclasses.replace(st, **{field: a}), 1, dt, threads=threads)
+    assert np.isfinite(advance(s, st, 1, dt, threads=threads).positions).all()
+
+
 # --- issue 11: run(frame_every=, threads=), the 32-bit list bound, Batch, reproduce -------
 @pytest.mark.parametrize("name", ["frame_every", "threads"])
 @pytest.mark.parametrize("value", [0, -1, 1.5, "x", True, None, math.nan])
