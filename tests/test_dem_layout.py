@@ -166,7 +166,7 @@ def test_parallel_kernel(flowing, threads):
     st = initial_state(s)
     stats = {}
     a1 = advance(s, st, 1000, dt, threads=threads, stats=stats)
-    assert stats["n_builds"] >= 2  # the deferred spheres are re-marked at builds
+    assert stats["n_builds"] >= 2  # the list's rows are rebuilt with it
     a2 = advance(s, st, 1000, dt, threads=threads)
     b = advance(s, st, 1000, dt)
     for f in ("positions", "velocities", "spins", "list_index"):
@@ -256,34 +256,17 @@ def test_failure_checks(fault, threads):
         assert {info.value.failure["sphere"], info.value.failure["partner"]} == {0, 1}
 
 
-@pytest.mark.parametrize("strips", [2, 3, 4, 7])
-def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, strips):
-    """The threaded kernel defers a sphere iff a row of another strip lists it (a
-    brute-force count over the list); a race between strips would not show in a small
-    run's result (the second thread often starts after the first is done)."""
-    from collide.dem import kernel as K
-    from collide.dem import simulate as S
-
-    s, dt = flowing
-    st = advance(s, initial_state(s), 200, dt)
-    k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
-    n = s.n
+def _across_strips(st, n, strips):
+    """Rows listed as partners by a row of another strip (brute force over the list):
+    their sums come from two strips' accumulators."""
     bounds = np.array([(t * n) // strips for t in range(strips + 1)])
-    defer = np.zeros(n, dtype=np.bool_)
-    rows = np.empty(n, dtype=np.int64)
-    rows_start = np.zeros(strips + 1, dtype=np.int64)
-    K._mark_deferred(k, S.params(s, dt), nbr, bounds, defer, rows, rows_start)
     strip = np.searchsorted(bounds, np.arange(n), side="right") - 1
     want = np.zeros(n, dtype=bool)
     for i in range(n):
         for j in st.list_index[st.list_start[i]:st.list_start[i + 1]]:
             if j < n and strip[j] != strip[i]:
                 want[j] = True
-    np.testing.assert_array_equal(defer, want)
-    assert want.sum() > 0
-    for t in range(strips):  # each strip's deferred rows, in order
-        np.testing.assert_array_equal(rows[rows_start[t]:rows_start[t + 1]],
-                                      np.flatnonzero(want & (strip == t)))
+    return want
 
 
 @pytest.mark.parametrize("fault", ["spin", "overlap"])
@@ -291,27 +274,23 @@ def test_deferred_spheres_are_exactly_those_partnered_across_strips(flowing, str
 def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault):
     """Several spheres fail in the same step: the threaded kernel names the sphere (and
     partner) the serial kernel names (the first in list order), also when one of them
-    is deferred (partnered across strips, finished after its strip's sweep). "spin":
+    is partnered across strips (its sums come from two strips' accumulators). "spin":
     non-finite spins (their kicks fail in the step's sweep, and their partners' through
     the friction); "overlap": each of the chosen spheres moved into a neighbour by 0.6
-    of its radius (several pairs beyond max_overlap). Random sets of 4 spheres, a
-    deferred one among them."""
-    from collide.dem import kernel as K
+    of its radius (several pairs beyond max_overlap). Random sets of 4 spheres, one
+    partnered across strips among them."""
     from collide.dem import simulate as S
 
     s, dt = flowing
     st = advance(s, initial_state(s), 200, dt)
     n = s.n
-    k, nbr, _ = S._kernel(s, S.Arrays.of(s), st)
-    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
-    defer = np.zeros(n, dtype=np.bool_)
-    K._mark_deferred(k, S.params(s, dt), nbr, bounds, defer, np.empty(n, dtype=np.int64),
-                     np.zeros(threads + 1, dtype=np.int64))
-    deferred_users = k.order[np.flatnonzero(defer)]  # user indices
+    k, _, _ = S._kernel(s, S.Arrays.of(s), st)
+    across = k.order[np.flatnonzero(_across_strips(st, n, threads))]  # user indices
+    assert across.size > 0
     rng = np.random.default_rng(threads)
     for trial in range(24):
         bad = rng.choice(n, size=4, replace=False)
-        bad[0] = deferred_users[trial % deferred_users.size]
+        bad[0] = across[trial % across.size]
         if fault == "spin":
             spins = st.spins.copy()
             spins[bad] = np.nan

@@ -56,15 +56,20 @@ sort``, jax-md's ``sort_map``), so that spheres near in space are near in memory
 one :class:`Params` record. ``nsteps = 0`` only builds the list and evaluates the
 forces (the initial state).
 
-One pass per step (:func:`_sweep`). The half list gives row i only partners j > i,
-so once row i's pairs are done its force is complete: the pass adds row i's pair
-forces into i's sums and into ``out[j]``, then at once gives i its second kick and
-the first kick, drift and velocity prediction of the next step. Every position and
-predicted velocity a row reads (rows > i) is still that of this step. So a step
-reads and writes each sphere's data once: for large N the kernel streams its arrays
-(bytes per sphere-step over the memory bandwidth bound the rate, see
-benchmarks/dem_throughput.py). Inside a call ``acc`` and ``ang`` live in ``accp``
-and ``angp``; they are stored at the end of the call.
+Three phases per step, each a flat loop without data-dependent branches of note:
+(1) :func:`_touching` compacts the list entries whose pairs touch (about a quarter of
+the dense chute's listed pairs), (2) :func:`_pairs` adds their forces into both
+spheres' sums, (3) :func:`_finish_rows` gives every sphere its second kick and the
+first kick, drift and velocity prediction of the next step. Nothing moves before
+phase 3, so every pair sees this step's positions.
+
+Why three loops: a sweep that tested each pair and finished each row as it went was
+limited by mispredicted branches (the contact test, the row's partner count), whose
+patterns the branch predictor learns only for about 1000 spheres: its rate per
+sphere fell by 20-30 % from N = 1000 to 2000 and beyond; the phased step is about
+15 % faster at N = 1000 and 35 % at 64 000 (benchmarks/README.md). Inside a call
+``acc`` and ``ang`` live in ``accp`` and ``angp``; they are stored at the end of the
+call.
 
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
@@ -74,14 +79,12 @@ radius. The kernel stops at the first and reports it; moves beyond the skin are 
 failure (the list is rebuilt before the forces).
 
 Threads. ``threads >= 2`` splits the rows into that many contiguous strips of the
-list order (columns of cells, so strips are slabs of the chute). A sphere that is a
-partner of another strip's row is *deferred* (a few per strip boundary, marked at
-each build, :func:`_mark_deferred`): its sums wait in its strip's accumulator. Each
-thread runs the one-pass sweep over its strip with its own accumulator, leaving the
-deferred spheres unmoved (so every position another strip reads is still this
-step's); then a second parallel loop finishes the deferred spheres, summing the
-accumulators in strip order. No races, and the result is bit-identical from run to
-run for a fixed thread count (it differs from the serial kernel at rounding).
+list order (columns of cells, so strips are slabs of the chute). One parallel region
+runs phases 1 and 2 of each strip, adding into the strip's own accumulator
+``forces[t]``; a second runs phase 3, where strip t adds ``forces[0..t]`` in strip order
+(the half list gives a row partners in its own or later strips only). No races; the
+result is bit-identical from run to run for a fixed thread count, and to the serial
+kernel except at rounding for spheres with partners in two strips.
 """
 
 from __future__ import annotations
@@ -145,9 +148,9 @@ class Kernel(NamedTuple):
     start: np.ndarray
 
 
-# Compile time: the hot path (a sweep, a sphere's kick and drift) is inlined by numba
-# into the stepping loop; the parts run once per call or build (rebuild, drift,
-# deferred marks, kappas) are separate njit functions: numba's IR inlining copies a
+# Compile time: the hot path (the three phases, a sphere's kick and drift) is inlined
+# by numba into the stepping loop; the parts run once per call or build (rebuild,
+# drift, the list's rows, kappas) are separate njit functions: numba's IR inlining copies a
 # callee's IR at every call site (it took half of an 8.6 s cold compile). The loops
 # take their flags as literals (numba.literally), so unused terms are removed.
 
@@ -292,123 +295,152 @@ def _kappas(k, p, nbr):
 
 
 @numba.njit(inline="always")
-def _sweep(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, store, friction, rotation,
-           damping):
-    """One pass over rows lo..hi-1, the whole of a step for each sphere.
+def _touching(k, p, nbr, row_of, lo, hi, cl):
+    """Phase 1 of a step: the list entries lo..hi-1 whose pairs touch, compacted into
+    ``cl[lo:c]`` in list order without a branch. Returns c.
 
-    Row i's listed pairs (partners j > i) add their forces to i's sums and to
-    ``out[j]`` (N, 3: fx, fy, torque; a base partner's share is dropped); then i's
-    force is complete (rows after i list only partners > i), so i gets its kick
-    and drift (:func:`_finish`) at once: one pass through memory per step, and
-    every position a row reads is still that of this step. With ``store`` the
-    rows only add their sums into ``out[i]``, to be finished later (threads: a
-    partner of another strip's row waits for all strips, :func:`_finish_deferred`).
+    Whether a listed pair touches is the step's least predictable branch (about a
+    quarter of the dense chute's listed pairs touch); testing it apart, branch-free,
+    leaves the force loop only pairs in contact."""
+    pos = k.pos
+    radii = k.radii
+    length = p.length
+    c = lo
+    for m in range(lo, hi):
+        i = row_of[m]
+        j = nbr[m]
+        dx = periodic_dx(pos[j, 0] - pos[i, 0], length)
+        dy = pos[j, 1] - pos[i, 1]
+        rs = radii[i] + radii[j]
+        cl[c] = m
+        c += dx * dx + dy * dy < rs * rs
+    return c
 
-    Returns (status, i, j, worst, d2max, move_bad, move_status, kick_bad): the
-    pair check (OVERLAP, the pair, the largest compression / smaller radius), the
-    largest squared move since the build, the first sphere whose move failed and
-    why, the first sphere whose kick is not finite (-1: none).
-    """
+
+@numba.njit(inline="always")
+def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, damping):
+    """Phase 2: the forces of the touching pairs ``cl[c0:c1]`` (list entries), added
+    into ``out`` (N, 3: fx, fy, torque) for row i and its partner j, in list order (a
+    base partner's share is dropped).
+
+    Returns (status, i, j, worst): OVERLAP and the first pair (in list order) whose
+    compression exceeds ``max_overlap`` of the smaller radius, and the largest
+    compression / smaller radius."""
     use_vel = damping or friction
     n = p.n
     pos = k.pos
     radii = k.radii
-    start = k.start
     length = p.length
     status = OK
     worst = 0.0
     bad_i = -1
     bad_j = -1
+    dvx = dvy = ai = aj = ti = tj = 0.0
+    for c in range(c0, c1):
+        m = cl[c]
+        i = row_of[m]
+        j = nbr[m]
+        dx = periodic_dx(pos[j, 0] - pos[i, 0], length)
+        dy = pos[j, 1] - pos[i, 1]
+        ri = radii[i]
+        rj = radii[j]
+        r = np.sqrt(dx * dx + dy * dy)
+        comp = ri + rj - r
+        nx = dx / r
+        ny = dy / r
+        rmin = min(ri, rj)
+        if comp > worst * rmin:
+            worst = comp / rmin
+            if worst > p.max_overlap and status == OK:
+                status = OVERLAP
+                bad_i = i
+                bad_j = j
+        kappa = kap[m]
+        if use_vel:
+            dvx = vp[i, 0] - vp[j, 0]
+            dvy = vp[i, 1] - vp[j, 1]
+        if damping:
+            xd = dvx * nx + dvy * ny
+            fn = _normal_force(comp, xd, kappa, p.A)
+            if xd > 0.0 and comp < (1.0 + 1e-6) * xd * p.dt:
+                # first step in contact (the contact began phi*dt ago)
+                xs = xd * p.dt
+                fd = _normal_force(xs, xd, kappa, p.A) - _normal_force(xs, 0.0, kappa, 0.0)
+                fn -= hurwitz_zeta_m12(min(comp / xs, 1.0)) * fd
+                if fn < 0.0:
+                    fn = 0.0
+        else:
+            fn = _normal_force(comp, 0.0, kappa, 0.0)
+        gx = -fn * nx
+        gy = -fn * ny
+        if friction:
+            vt = -dvx * ny + dvy * nx
+            if rotation:
+                # lever arms to the contact point, the middle of the overlap:
+                # they add up to the distance, so angular momentum is conserved
+                ai = ri - 0.5 * comp
+                aj = rj - 0.5 * comp
+                vt += wp[i] * ai + wp[j] * aj
+            ft = _tangential_force(vt, p.gamma_t, p.mu, fn)
+            gx -= ft * ny
+            gy += ft * nx
+            if rotation:
+                ti = ai * ft
+                tj = aj * ft
+        out[i, 0] += gx
+        out[i, 1] += gy
+        if rotation:
+            out[i, 2] += ti
+        if j < n:  # (the base is fixed)
+            out[j, 0] -= gx
+            out[j, 1] -= gy
+            if rotation:
+                out[j, 2] += tj
+    return status, bad_i, bad_j, worst
+
+
+@numba.njit(inline="always")
+def _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation):
+    """Phase 3: spheres lo..hi-1, their forces complete: the sums of the accumulators
+    ``forces[:nacc]`` in order (reset to zero), then :func:`_finish`.
+
+    Returns (d2max, move_bad, move_status, kick_bad): the largest squared move since
+    the build, the first sphere whose move failed and why, the first whose kick is
+    not finite (-1: none)."""
     d2max = 0.0
     mbad = -1
     mwhy = OK
     kbad = -1
     for i in range(lo, hi):
-        x_i = pos[i, 0]
-        y_i = pos[i, 1]
-        ri = radii[i]
-        fx = 0.0
-        fy = 0.0
-        ti = 0.0
-        vxi = vyi = wi = dvx = dvy = ai = aj = 0.0
-        if use_vel:
-            vxi = vp[i, 0]
-            vyi = vp[i, 1]
-            wi = wp[i] if rotation else 0.0
-        for m in range(start[i], start[i + 1]):
-            j = nbr[m]
-            dx = periodic_dx(pos[j, 0] - x_i, length)
-            dy = pos[j, 1] - y_i
-            rj = radii[j]
-            rs = ri + rj
-            r2 = dx * dx + dy * dy
-            if r2 >= rs * rs:
-                continue
-            r = np.sqrt(r2)
-            comp = rs - r
-            nx = dx / r
-            ny = dy / r
-            rmin = min(ri, rj)
-            if comp > worst * rmin:
-                worst = comp / rmin
-                if worst > p.max_overlap and status == OK:
-                    status = OVERLAP
-                    bad_i = i
-                    bad_j = j
-            kappa = kap[m]
-            if use_vel:
-                dvx = vxi - vp[j, 0]
-                dvy = vyi - vp[j, 1]
-            if damping:
-                xd = dvx * nx + dvy * ny
-                fn = _normal_force(comp, xd, kappa, p.A)
-                if xd > 0.0 and comp < (1.0 + 1e-6) * xd * p.dt:
-                    # first step in contact (the contact began phi*dt ago)
-                    xs = xd * p.dt
-                    fd = _normal_force(xs, xd, kappa, p.A) - _normal_force(xs, 0.0, kappa, 0.0)
-                    fn -= hurwitz_zeta_m12(min(comp / xs, 1.0)) * fd
-                    if fn < 0.0:
-                        fn = 0.0
-            else:
-                fn = _normal_force(comp, 0.0, kappa, 0.0)
-            gx = -fn * nx
-            gy = -fn * ny
-            tj = 0.0
-            if friction:
-                vt = -dvx * ny + dvy * nx
-                if rotation:
-                    # lever arms to the contact point, the middle of the overlap:
-                    # they add up to the distance, so angular momentum is conserved
-                    ai = ri - 0.5 * comp
-                    aj = rj - 0.5 * comp
-                    vt += wi * ai + wp[j] * aj
-                ft = _tangential_force(vt, p.gamma_t, p.mu, fn)
-                gx -= ft * ny
-                gy += ft * nx
-                if rotation:
-                    ti += ai * ft
-                    tj = aj * ft
-            fx += gx
-            fy += gy
-            if j < n:  # (the base is fixed)
-                out[j, 0] -= gx
-                out[j, 1] -= gy
-                if rotation:
-                    out[j, 2] += tj
-        if store:
-            out[i, 0] += fx
-            out[i, 1] += fy
-            out[i, 2] += ti
-            continue
-        fx += out[i, 0]
-        fy += out[i, 1]
-        ti += out[i, 2]
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
+        fx = forces[0, i, 0]
+        fy = forces[0, i, 1]
+        ti = forces[0, i, 2]
+        forces[0, i, 0] = 0.0
+        forces[0, i, 1] = 0.0
+        forces[0, i, 2] = 0.0
+        for u in range(1, nacc):
+            fx += forces[u, i, 0]
+            fy += forces[u, i, 1]
+            ti += forces[u, i, 2]
+            forces[u, i, 0] = 0.0
+            forces[u, i, 1] = 0.0
+            forces[u, i, 2] = 0.0
         d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
         d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
-    return status, bad_i, bad_j, worst, d2max, mbad, mwhy, kbad
+    return d2max, mbad, mwhy, kbad
+
+
+@numba.njit(cache=True)
+def _rows_of(k, n, nbr, row_of, cl):
+    """The row of every list entry (``row_of``), and room for the touching ones
+    (``cl``): both grown with the list."""
+    if row_of.size < nbr.size:
+        row_of = np.empty(nbr.size, dtype=row_of.dtype)
+        cl = np.empty(nbr.size, dtype=cl.dtype)
+    for i in range(n):
+        for m in range(k.start[i], k.start[i + 1]):
+            row_of[m] = i
+    return row_of, cl
 
 
 @numba.njit(fastmath=_FASTMATH, cache=True)
@@ -476,20 +508,26 @@ def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
     return OK, -1, -1, step
 
 
+@numba.njit(inline="always")
+def _scratch(N, T, size):
+    """The per-call arrays: predicted velocities and spins, the force sums (one
+    accumulator per strip), and the list's row and touching arrays."""
+    return (np.zeros((N, 2)), np.zeros(N), np.zeros((T, N, 3)),
+            np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
+
+
 @numba.njit(fastmath=_FASTMATH, cache=True)
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
-    """The serial stepping loop (see :func:`make_advance`): one :func:`_sweep` a step."""
+    """The serial stepping loop (see :func:`make_advance`): the three phases a step."""
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
     use_vel = damping or friction
     n = p.n
-    N = k.pos.shape[0]
     h = 0.5 * p.dt if nsteps > 0 else 0.0
-    vp = np.zeros((N, 2))
-    wp = np.zeros(N)
-    forces = np.zeros((N, 3))  # fx, fy, torque received from earlier rows
+    vp, wp, forces, row_of, cl = _scratch(k.pos.shape[0], 1, nbr.size)
     kap = _kappas(k, p, nbr)
+    row_of, cl = _rows_of(k, n, nbr, row_of, cl)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -503,11 +541,14 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
             kap = _kappas(k, p, nbr)
+            row_of, cl = _rows_of(k, n, nbr, row_of, cl)
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
-        drift = step < nsteps
-        st, bi, bj, wv, d2max, mbad, mwhy, kbad = _sweep(
-            k, p, 0, n, nbr, kap, vp, wp, forces, h, drift, False, friction, rotation, damping)
+        c = _touching(k, p, nbr, row_of, 0, k.start[n], cl)
+        st, bi, bj, wv = _pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0],
+                                friction, rotation, damping)
+        d2max, mbad, mwhy, kbad = _finish_rows(k, p, 0, n, forces, 1, vp, wp, h,
+                                               step < nsteps, use_vel, rotation)
         worst = max(worst, wv)
         status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
         if status != OK:
@@ -519,169 +560,69 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
 
 
 # --- threads ---------------------------------------------------------------------------
-@numba.njit(fastmath=_FASTMATH, cache=True)
-def _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start):
-    """Mark the spheres that are partners of a row of another strip (``defer``) and
-    list them by strip (``rows[rows_start[t]:rows_start[t + 1]]``, in row order)."""
-    n = p.n
-    T = bounds.size - 1
-    defer[:] = False
-    t = 0
-    for i in range(n):
-        while i >= bounds[t + 1]:
-            t += 1
-        for m in range(k.start[i], k.start[i + 1]):
-            j = nbr[m]
-            if j < n and j >= bounds[t + 1]:
-                defer[j] = True
-    c = 0
-    t = 0
-    rows_start[0] = 0
-    for i in range(n):
-        while i >= bounds[t + 1]:
-            t += 1
-            rows_start[t] = c
-        if defer[i]:
-            rows[c] = i
-            c += 1
-    while t < T:
-        t += 1
-        rows_start[t] = c
-
-
-@numba.njit(inline="always")
-def _before(i, j):
-    """Whether failing row i comes before failing row j (-1: none), as in one sweep."""
-    return i >= 0 and (j < 0 or i < j)
-
-
-@numba.njit(inline="always")
-def _merge(a, b):
-    """Two results of :func:`_sweep` (of different rows) as one: the largest values,
-    and for each check the failure of the lower row, the one the serial sweep meets
-    first, whatever the order of a and b (an overlap's row is its pair's i)."""
-    pair_b = _before(b[1] if b[0] != OK else -1, a[1] if a[0] != OK else -1)
-    return ((b[0], b[1], b[2]) if pair_b else (a[0], a[1], a[2])) + (
-        max(a[3], b[3]), max(a[4], b[4])) + (
-        (b[5], b[6]) if _before(b[5], a[5]) else (a[5], a[6])) + (
-        b[7] if _before(b[7], a[7]) else a[7],)
-
-
-@numba.njit(inline="always")
-def _strip(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation, damping):
-    """:func:`_sweep` of rows lo..hi-1 whose deferred rows ``rows`` (sorted) only store
-    their sums."""
-    res = (OK, -1, -1, 0.0, 0.0, -1, OK, -1)
-    a = lo
-    for d in rows:
-        res = _merge(res, _sweep(k, p, a, d, nbr, kap, vp, wp, out, h, drift, False,
-                                 friction, rotation, damping))
-        res = _merge(res, _sweep(k, p, d, d + 1, nbr, kap, vp, wp, out, h, drift, True,
-                                 friction, rotation, damping))
-        a = d + 1
-    return _merge(res, _sweep(k, p, a, hi, nbr, kap, vp, wp, out, h, drift, False,
-                              friction, rotation, damping))
-
-
-@numba.njit(inline="always")
-def _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
-    """Finish the deferred spheres ``rows``: their force is the sum of every strip's
-    accumulator, in strip order (bit-reproducible). Returns (d2max, move_bad,
-    move_status, kick_bad) as :func:`_sweep`."""
-    d2max = 0.0
-    mbad = -1
-    mwhy = OK
-    kbad = -1
-    T = forces.shape[0]
-    for i in rows:
-        fx = fy = ti = 0.0
-        for u in range(T):
-            fx += forces[u, i, 0]
-            fy += forces[u, i, 1]
-            ti += forces[u, i, 2]
-            forces[u, i, 0] = 0.0
-            forces[u, i, 1] = 0.0
-            forces[u, i, 2] = 0.0
-        d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
-        d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
-    return d2max, mbad, mwhy, kbad
-
-
 # the parallel region calls these as opaque functions (bodies inlined into prange gave
 # wrong forces with numba 0.68); each works on one strip
 @numba.njit(cache=True, fastmath=_FASTMATH)
-def _strip_sweep(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation,
-                 damping):
+def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
+                  rotation, damping):
+    """Phases 1 and 2 of the list entries lo..hi-1 (a strip's rows)."""
     # compiled per value of the flags, so that unused terms are removed (+30 %)
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
-    return _strip(k, p, lo, hi, nbr, kap, vp, wp, out, h, drift, rows, friction, rotation,
-                  damping)
+    c = _touching(k, p, nbr, row_of, lo, hi, cl)
+    return _pairs(k, p, nbr, row_of, cl, lo, c, kap, vp, wp, out, friction, rotation, damping)
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
-def _strip_finish(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation):
+def _strip_finish(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation):
     numba.literally(use_vel)
     numba.literally(rotation)
-    return _finish_deferred(k, p, rows, forces, vp, wp, h, drift, use_vel, rotation)
+    return _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation)
 
 
 @numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
 def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
-    one parallel :func:`_sweep` of the strips, then a parallel finish of the
-    deferred spheres (those partnered across strips)."""
+    one parallel region for phases 1 and 2 of the strips, one for phase 3."""
     use_vel = damping or friction
     n = p.n
-    N = k.pos.shape[0]
     h = 0.5 * p.dt if nsteps > 0 else 0.0
     T = threads
-    vp = np.zeros((N, 2))
-    wp = np.zeros(N)
-    forces = np.zeros((T, N, 3))  # one accumulator per strip
+    vp, wp, forces, row_of, cl = _scratch(k.pos.shape[0], T, nbr.size)
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
         bounds[t] = (t * n) // T
-    defer = np.zeros(n, dtype=np.bool_)
-    rows = np.empty(n, dtype=np.int64)
-    rows_start = np.zeros(T + 1, dtype=np.int64)
-    res = np.zeros((T, 8))  # per strip: the results of _sweep and _finish_deferred
+    res = np.zeros((T, 8))  # per strip: the results of its phases
     kap = _kappas(k, p, nbr)
+    row_of, cl = _rows_of(k, n, nbr, row_of, cl)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
     bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
     if bad >= 0:
         return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-    if not need:
-        _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
     status, bad_i, bad_j, done = OK, -1, -1, 0
     for step in range(1 if nsteps > 0 else 0, nsteps + 1):
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
             kap = _kappas(k, p, nbr)
-            _mark_deferred(k, p, nbr, bounds, defer, rows, rows_start)
+            row_of, cl = _rows_of(k, n, nbr, row_of, cl)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
         for t in numba.prange(T):
-            st, bi, bj, wv, d2, mb, mw, kb = _strip_sweep(
-                k, p, bounds[t], bounds[t + 1], nbr, kap, vp, wp, forces[t], h, drift,
-                rows[rows_start[t]:rows_start[t + 1]], friction, rotation, damping)
+            st, bi, bj, wv = _strip_forces(k, p, nbr, row_of, cl, k.start[bounds[t]],
+                                           k.start[bounds[t + 1]], kap, vp, wp, forces[t],
+                                           friction, rotation, damping)
             res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
-            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
         for t in numba.prange(T):
-            d2, mb, mw, kb = _strip_finish(k, p, rows[rows_start[t]:rows_start[t + 1]],
-                                           forces, vp, wp, h, drift, use_vel, rotation)
-            res[t, 4] = max(res[t, 4], d2)
-            # the first failing row, as in the serial sweep (a deferred sphere may come
-            # before a row of its strip's sweep)
-            if _before(mb, int(res[t, 5])):
-                res[t, 5], res[t, 6] = mb, mw
-            if _before(kb, int(res[t, 7])):
-                res[t, 7] = kb
+            # (a strip's rows get shares from rows of their own and earlier strips only)
+            d2, mb, mw, kb = _strip_finish(k, p, bounds[t], bounds[t + 1], forces, t + 1,
+                                           vp, wp, h, drift, use_vel, rotation)
+            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
+        # strips in row order: the first failure of each check is the serial kernel's
         st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
         for t in range(T):
             worst = max(worst, res[t, 3])
