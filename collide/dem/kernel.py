@@ -150,7 +150,7 @@ class Kernel(NamedTuple):
 
 # Compile time: the hot path (the three phases, a sphere's kick and drift) is inlined
 # by numba into the stepping loop; the parts run once per call or build (rebuild,
-# drift, the list's rows, kappas) are separate njit functions: numba's IR inlining copies a
+# drift, the per-entry arrays) are separate njit functions: numba's IR inlining copies a
 # callee's IR at every call site (it took half of an 8.6 s cold compile). The loops
 # take their flags as literals (numba.literally), so unused terms are removed.
 
@@ -283,15 +283,21 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
 
 
 @numba.njit(fastmath=_FASTMATH, cache=True)
-def _kappas(k, p, nbr):
-    """The Hertz prefactor kappa (eq. 2) of every listed pair, in list order (computed
-    at each build instead of at each contact and step: +10 % at N = 1000)."""
+def _entries(k, p, nbr, row_of, cl):
+    """Per list entry, at each build: the Hertz prefactor kappa (eq. 2) of the pair
+    (computed here instead of at each contact and step: +10 % at N = 1000) and its
+    row; ``cl``, room for the touching entries. ``row_of`` and ``cl`` are grown with
+    the list. Returns (kap, row_of, cl)."""
+    if row_of.size < nbr.size:
+        row_of = np.empty(nbr.size, dtype=row_of.dtype)
+        cl = np.empty(nbr.size, dtype=cl.dtype)
     kap = np.empty(nbr.size)
     for i in range(p.n):
         ri = k.radii[i]
         for m in range(k.start[i], k.start[i + 1]):
             kap[m] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[nbr[m]]))
-    return kap
+            row_of[m] = i
+    return kap, row_of, cl
 
 
 @numba.njit(inline="always")
@@ -430,19 +436,6 @@ def _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation
     return d2max, mbad, mwhy, kbad
 
 
-@numba.njit(cache=True)
-def _rows_of(k, n, nbr, row_of, cl):
-    """The row of every list entry (``row_of``), and room for the touching ones
-    (``cl``): both grown with the list."""
-    if row_of.size < nbr.size:
-        row_of = np.empty(nbr.size, dtype=row_of.dtype)
-        cl = np.empty(nbr.size, dtype=cl.dtype)
-    for i in range(n):
-        for m in range(k.start[i], k.start[i + 1]):
-            row_of[m] = i
-    return row_of, cl
-
-
 @numba.njit(fastmath=_FASTMATH, cache=True)
 def _rebuild(k, p, nbr, vp, wp):
     """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
@@ -526,8 +519,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     n = p.n
     h = 0.5 * p.dt if nsteps > 0 else 0.0
     vp, wp, forces, row_of, cl = _scratch(k.pos.shape[0], 1, nbr.size)
-    kap = _kappas(k, p, nbr)
-    row_of, cl = _rows_of(k, n, nbr, row_of, cl)
+    kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -540,8 +532,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
-            kap = _kappas(k, p, nbr)
-            row_of, cl = _rows_of(k, n, nbr, row_of, cl)
+            kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
         c = _touching(k, p, nbr, row_of, 0, k.start[n], cl)
@@ -570,8 +561,12 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
-    c = _touching(k, p, nbr, row_of, lo, hi, cl)
-    return _pairs(k, p, nbr, row_of, cl, lo, c, kap, vp, wp, out, friction, rotation, damping)
+    # on views of the strip's entries, so that the loops start at a constant 0 (with a
+    # start only known at run time the two loops are 15-20 % slower)
+    nbr_s, row_s, cl_s, kap_s = nbr[lo:hi], row_of[lo:hi], cl[lo:hi], kap[lo:hi]
+    c = _touching(k, p, nbr_s, row_s, 0, hi - lo, cl_s)
+    return _pairs(k, p, nbr_s, row_s, cl_s, 0, c, kap_s, vp, wp, out, friction, rotation,
+                  damping)
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
@@ -594,8 +589,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     for t in range(T + 1):
         bounds[t] = (t * n) // T
     res = np.zeros((T, 8))  # per strip: the results of its phases
-    kap = _kappas(k, p, nbr)
-    row_of, cl = _rows_of(k, n, nbr, row_of, cl)
+    kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -607,8 +601,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         if need:
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
-            kap = _kappas(k, p, nbr)
-            row_of, cl = _rows_of(k, n, nbr, row_of, cl)
+            kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
