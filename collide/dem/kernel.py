@@ -67,7 +67,8 @@ Why three loops: a sweep that tested each pair and finished each row as it went 
 limited by mispredicted branches (the contact test, the row's partner count), whose
 patterns the branch predictor learns only for about 1000 spheres: its rate per
 sphere fell by 20-30 % from N = 1000 to 2000 and beyond; the phased step is about
-15 % faster at N = 1000 and 35 % at 64 000 (benchmarks/README.md). Inside a call
+10 % faster at N = 1000 and 40-50 % from 4000 to 64 000, where its rate per sphere is
+that of N = 1000 (benchmarks/README.md). Inside a call
 ``acc`` and ``ang`` live in ``accp`` and ``angp``; they are stored at the end of the
 call.
 
