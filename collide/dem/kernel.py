@@ -302,6 +302,14 @@ def _entries(k, p, nbr, row_of, cl):
 
 
 @numba.njit(inline="always")
+def _gap(pos, radii, i, j, length):
+    """The pair (i, j): the minimum-image displacement r_j - r_i (dx, dy) and R_i + R_j
+    (the compression of eq. 1 is R_i + R_j - |r_j - r_i|)."""
+    return (periodic_dx(pos[j, 0] - pos[i, 0], length), pos[j, 1] - pos[i, 1],
+            radii[i] + radii[j])
+
+
+@numba.njit(inline="always")
 def _touching(k, p, nbr, row_of, lo, hi, cl):
     """Phase 1 of a step: the list entries lo..hi-1 whose pairs touch, compacted into
     ``cl[lo:c]`` in list order without a branch. Returns c.
@@ -316,9 +324,7 @@ def _touching(k, p, nbr, row_of, lo, hi, cl):
     for m in range(lo, hi):
         i = row_of[m]
         j = nbr[m]
-        dx = periodic_dx(pos[j, 0] - pos[i, 0], length)
-        dy = pos[j, 1] - pos[i, 1]
-        rs = radii[i] + radii[j]
+        dx, dy, rs = _gap(pos, radii, i, j, length)
         cl[c] = m
         c += dx * dx + dy * dy < rs * rs
     return c
@@ -347,12 +353,11 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
         m = cl[c]
         i = row_of[m]
         j = nbr[m]
-        dx = periodic_dx(pos[j, 0] - pos[i, 0], length)
-        dy = pos[j, 1] - pos[i, 1]
+        dx, dy, rs = _gap(pos, radii, i, j, length)
         ri = radii[i]
         rj = radii[j]
         r = np.sqrt(dx * dx + dy * dy)
-        comp = ri + rj - r
+        comp = rs - r
         nx = dx / r
         ny = dy / r
         rmin = min(ri, rj)
