@@ -222,24 +222,24 @@ def _kernel(scene, arrays, state, capacity=None):
         nbr = np.empty(int(capacity) if capacity else 8 * (n + scene.n_base) + 16,
                        dtype=_LIST_INT)
         built = False
-    mob = {name: np.ascontiguousarray(getattr(state, f)[order])
+    # (np.take: 4-5x faster than fancy indexing for the 2-column arrays)
+    mob = {name: np.take(getattr(state, f), order, axis=0)
            for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS)}
     mob["pos"] = np.concatenate([mob["pos"], arrays.base_positions])
-    radii = np.concatenate([arrays.radii[:n][order], arrays.radii[n:]])
-    k = Kernel(radii=radii, inv_m=arrays.inv_mass[:n][order],
-               inv_I=arrays.inv_inertia[:n][order], order=order, ref=ref, start=start, **mob)
+    radii = np.concatenate([np.take(arrays.radii[:n], order), arrays.radii[n:]])
+    k = Kernel(radii=radii, inv_m=np.take(arrays.inv_mass[:n], order),
+               inv_I=np.take(arrays.inv_inertia[:n], order), order=order, ref=ref,
+               start=start, **mob)
     return k, nbr, built
 
 
 def _state(k, nbr, scene, step, time, count):
     """A State (user order) from a kernel record."""
     n = scene.n
-    user = {}
-    for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS):
-        a = getattr(k, name)[:n]
-        out = np.empty_like(a)
-        out[k.order] = a
-        user[f] = out
+    rows = np.empty(n, dtype=np.int64)  # user index -> row
+    rows[k.order] = np.arange(n)
+    user = {f: np.take(getattr(k, name)[:n], rows, axis=0)
+            for name, f in zip(_KERNEL_NAMES, SPHERE_FIELDS)}
     return State(step=step, time=time, order=k.order, list_start=k.start,
                  list_index=nbr[:count], list_reference=k.ref, list_skin=scene.skin, **user)
 
