@@ -158,17 +158,24 @@ def test_numbering_does_not_change_the_physics(flowing):
     assert not np.array_equal(a.order, np.arange(s.n))  # the kernel did reorder
 
 
-@pytest.mark.parametrize("threads", [2, 4])
+@pytest.mark.parametrize("threads", [2, 4, 24])
 def test_parallel_kernel(flowing, threads):
     """Threads: equal to the serial kernel to rounding, bit-identical run to run (four
-    strips of 1.5 m: every strip has spheres partnered across both its boundaries)."""
+    strips of 1.5 m: every strip has spheres partnered across both its boundaries;
+    24 strips of 5 rows: some touching pairs lie two or more strips apart, so their
+    shares skip the strips between)."""
     s, dt = flowing
     st = initial_state(s)
     stats = {}
     a1 = advance(s, st, 1000, dt, threads=threads, stats=stats)
     assert stats["n_builds"] >= 2  # the list's rows are rebuilt with it
     a2 = advance(s, st, 1000, dt, threads=threads)
-    b = advance(s, st, 1000, dt)
+    b, spanned = st, 0
+    for _ in range(10):  # (the serial run in calls of 100 steps: the same steps)
+        b = advance(s, b, 100, dt)
+        spanned = max(spanned, _strips_spanned(s, b, threads))
+    if threads == 24:
+        assert spanned >= 2
     for f in ("positions", "velocities", "spins", "list_index"):
         np.testing.assert_array_equal(getattr(a1, f), getattr(a2, f))
     np.testing.assert_allclose(a1.positions, b.positions, rtol=0,
@@ -256,11 +263,27 @@ def test_failure_checks(fault, threads):
         assert {info.value.failure["sphere"], info.value.failure["partner"]} == {0, 1}
 
 
+def _strip_of(n, strips):
+    """The strip of each list row for a kernel of ``strips`` threads."""
+    bounds = np.array([(t * n) // strips for t in range(strips + 1)])
+    return np.searchsorted(bounds, np.arange(n), side="right") - 1
+
+
+def _strips_spanned(s, st, strips):
+    """The largest strip distance between two touching mobile spheres (brute force)."""
+    n = s.n
+    strip = _strip_of(n, strips)
+    pos, radii = st.positions[st.order], s.radii[st.order]  # list order
+    d = pos[None, :, :] - pos[:, None, :]
+    d[..., 0] -= s.length * np.round(d[..., 0] / s.length)
+    i, j = np.nonzero(np.hypot(d[..., 0], d[..., 1]) < radii[:, None] + radii[None, :])
+    return int(np.abs(strip[i] - strip[j]).max())
+
+
 def _across_strips(st, n, strips):
     """Rows listed as partners by a row of another strip (brute force over the list):
     their sums come from two strips' accumulators."""
-    bounds = np.array([(t * n) // strips for t in range(strips + 1)])
-    strip = np.searchsorted(bounds, np.arange(n), side="right") - 1
+    strip = _strip_of(n, strips)
     want = np.zeros(n, dtype=bool)
     for i in range(n):
         for j in st.list_index[st.list_start[i]:st.list_start[i + 1]]:

@@ -82,10 +82,12 @@ failure (the list is rebuilt before the forces).
 Threads. ``threads >= 2`` splits the rows into that many contiguous strips of the
 list order (columns of cells, so strips are slabs of the chute). One parallel region
 runs phases 1 and 2 of each strip, adding into the strip's own accumulator
-``forces[t]``; a second runs phase 3, where strip t adds ``forces[0..t]`` in strip order
-(the half list gives a row partners in its own or later strips only). No races; the
-result is bit-identical from run to run for a fixed thread count, and to the serial
-kernel except at rounding for spheres with partners in two strips.
+``forces[t]``; a second runs phase 3, where strip t first moves into ``forces[t]`` what
+earlier strips u < t added to its rows (the half list gives a row partners in its own
+or later strips only, and only rows below ``reach[u]``, a few columns into the next
+strip, get shares from strip u), then finishes its rows as the serial kernel does.
+No races; the result is bit-identical from run to run for a fixed thread count, and
+to the serial kernel except at rounding for spheres with partners in two strips.
 """
 
 from __future__ import annotations
@@ -412,9 +414,9 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
 
 
 @numba.njit(inline="always")
-def _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation):
-    """Phase 3: spheres lo..hi-1, their forces complete: the sums of the accumulators
-    ``forces[:nacc]`` in order (reset to zero), then :func:`_finish`.
+def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
+    """Phase 3: spheres lo..hi-1, their forces complete in ``out`` (N, 3; reset to
+    zero here), then :func:`_finish`.
 
     Returns (d2max, move_bad, move_status, kick_bad): the largest squared move since
     the build, the first sphere whose move failed and why, the first whose kick is
@@ -424,19 +426,12 @@ def _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation
     mwhy = OK
     kbad = -1
     for i in range(lo, hi):
-        fx = forces[0, i, 0]
-        fy = forces[0, i, 1]
-        ti = forces[0, i, 2]
-        forces[0, i, 0] = 0.0
-        forces[0, i, 1] = 0.0
-        forces[0, i, 2] = 0.0
-        for u in range(1, nacc):
-            fx += forces[u, i, 0]
-            fy += forces[u, i, 1]
-            ti += forces[u, i, 2]
-            forces[u, i, 0] = 0.0
-            forces[u, i, 1] = 0.0
-            forces[u, i, 2] = 0.0
+        fx = out[i, 0]
+        fy = out[i, 1]
+        ti = out[i, 2]
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+        out[i, 2] = 0.0
         d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
         d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
     return d2max, mbad, mwhy, kbad
@@ -544,7 +539,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         c = _touching(k, p, nbr, row_of, 0, k.start[n], cl)
         st, bi, bj, wv = _pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0],
                                 friction, rotation, damping)
-        d2max, mbad, mwhy, kbad = _finish_rows(k, p, 0, n, forces, 1, vp, wp, h,
+        d2max, mbad, mwhy, kbad = _finish_rows(k, p, 0, n, forces[0], vp, wp, h,
                                                step < nsteps, use_vel, rotation)
         worst = max(worst, wv)
         status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
@@ -576,10 +571,39 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
-def _strip_finish(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation):
+def _strip_finish(k, p, t, lo, hi, forces, reach, vp, wp, h, drift, use_vel, rotation):
+    """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
+    to its rows (rows below ``reach[u]`` only) moved into ``forces[t]``, then
+    :func:`_finish_rows`."""
     numba.literally(use_vel)
     numba.literally(rotation)
-    return _finish_rows(k, p, lo, hi, forces, nacc, vp, wp, h, drift, use_vel, rotation)
+    out = forces[t]
+    for u in range(t):
+        src = forces[u]
+        for i in range(lo, min(hi, reach[u])):
+            out[i, 0] += src[i, 0]
+            out[i, 1] += src[i, 1]
+            out[i, 2] += src[i, 2]
+            src[i, 0] = 0.0
+            src[i, 1] = 0.0
+            src[i, 2] = 0.0
+    return _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation)
+
+
+@numba.njit(cache=True)
+def _reach(start, nbr, bounds, n):
+    """Per strip t: one past the highest mobile row that its list entries name (the
+    rows of later strips that get shares in ``forces[t]``)."""
+    T = bounds.size - 1
+    reach = np.empty(T, dtype=np.int64)
+    for t in range(T):
+        r = bounds[t + 1]
+        for m in range(start[bounds[t]], start[bounds[t + 1]]):
+            j = nbr[m]
+            if j < n and j >= r:
+                r = j + 1
+        reach[t] = r
+    return reach
 
 
 @numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
@@ -596,6 +620,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         bounds[t] = (t * n) // T
     res = np.zeros((T, 8))  # per strip: the results of its phases
     kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
+    reach = _reach(k.start, nbr, bounds, n)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -608,6 +633,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
             kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
+            reach = _reach(k.start, nbr, bounds, n)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
@@ -618,7 +644,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
         for t in numba.prange(T):
             # (a strip's rows get shares from rows of their own and earlier strips only)
-            d2, mb, mw, kb = _strip_finish(k, p, bounds[t], bounds[t + 1], forces, t + 1,
+            d2, mb, mw, kb = _strip_finish(k, p, t, bounds[t], bounds[t + 1], forces, reach,
                                            vp, wp, h, drift, use_vel, rotation)
             res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
         # strips in row order: the first failure of each check is the serial kernel's

@@ -27,7 +27,7 @@ def ph(k, p, nbr, reps, upto):
                                       True, True, True)
             tot += wv
         if upto >= 3:  # h = 0, no drift: phase 3 without moving anything
-            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, acc, 1, vp, wp, 0.5 * p.dt, True, True, True)
+            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, acc[0], vp, wp, 0.5 * p.dt, True, True, True)
             tot += d2
     return tot
 k, nbr, built = S._kernel(s, S.Arrays.of(s), st)

@@ -30,9 +30,9 @@ def bare(k, p, nbr, reps, variant):
         c = K._touching(k, p, nbr, row_of, 0, k.start[n], cl)
         st, bi, bj, wv = K._pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0], True, True, True)
         if variant >= 1:
-            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, forces, 1, vp, wp, h, r < reps, True, True)
+            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, forces[0], vp, wp, h, r < reps, True, True)
         else:
-            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, forces, 1, vp, wp, h, True, True, True)
+            d2, mb, mw, kb = K._finish_rows(k, p, 0, n, forces[0], vp, wp, h, True, True, True)
         need = d2 > lim2
         tot += d2 + wv
     return tot
