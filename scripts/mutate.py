@@ -94,7 +94,8 @@ MODULES = {
 }
 # new test files join the subset of the modules they test (``--tests-extra``)
 EXTRA = {"test_mutation_laws.py": ("collide/_generated.py", "collide/ode.py", "collide/fast.py",
-                                   "collide/collision.py", "collide/materials.py"),
+                                   "collide/collision.py", "collide/materials.py",
+                                   "collide/scaling.py"),
          "test_mutation_dem.py": ("collide/_generated.py", "collide/dem/kernel.py",
                                   "collide/dem/neighbours.py", "collide/dem/simulate.py"),
          "test_mutation_export.py": ("collide/export/deck.py", "collide/export/classes.py",
@@ -146,6 +147,20 @@ EQUIVALENT = {
                "index to the same row",
     "me0cb95": "unreachable: the fallback step of timestep_for runs only when collide.dem "
                "cannot be imported",
+    # session 6 (docs/mutation.md)
+    "m6e9445": "e2 > 0.5 vs >= 0.5 in ode._restitution: differs only at e^2 = 1/2 exactly, "
+               "where both branches, 1 - loss/(1 + sqrt(e2)) and -v, are e to the solver's "
+               "tolerance",
+    "m1677f1": "ode.solve pads with size + n copies of b[0] instead of size - n: more "
+               "independent lanes of the vmapped solve, the output cut to [:n]; the compiled "
+               "shape (time) changes, results only by rounding (<= 4e-14 in tau_c, as between "
+               "the real code's own bucket sizes 4 and 8)",
+    "m86d0d1": "ncx >= 3 vs ncx > 3 in build_list's column: for ncx == 3 the columns searched "
+               "are 0, 1, 2 either way (kx instead of (ix - 1 + kx) % 3); the same pairs are "
+               "listed, only their order in a row (the rounding of a force sum) can change",
+    "m502712": "unreachable: _pair's overflow branch needs pair() to return a non-finite or "
+               "non-positive kappa or m_eff, and pair() raises for those itself "
+               "(check.result; an ArithmeticError becomes NaN first)",
 }
 
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}

@@ -248,3 +248,91 @@ def test_initial_angular_accelerations_of_a_sliding_contact():
                                [a1 * ft / inertia[0], a2 * ft / inertia[1]], rtol=1e-9)
     np.testing.assert_allclose(st.accelerations[0], [-fn / m[0], ft / m[0]], rtol=1e-9)
     np.testing.assert_allclose(st.accelerations[1], [fn / m[1], -ft / m[1]], rtol=1e-9)
+
+
+# --- session 6: survivors of the mutation run on the current code (docs/mutation.md) -------
+def brute_rows(pos, radii, n, length, skin):
+    """Row i's partners j > i closer than R_i + R_j + skin (minimum image), sorted."""
+    d = pos[None, :, :] - pos[:n, None, :]
+    d[..., 0] -= length * np.round(d[..., 0] / length)
+    close = np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
+    return [[int(j) for j in np.nonzero(close[i])[0] if j > i] for i in range(n)]
+
+
+@pytest.mark.parametrize("columns", [2, 3, 4, 6])
+def test_build_verlet_rows_against_brute_force(columns):
+    """build_verlet lists row i's partners in the caller's numbering (no reordering), each
+    once: its rows against a brute-force O(N^2) list, as multisets, for 2, 3, 4 and 6 cell
+    columns (3 is where the searched columns ix-1, ix, ix+1 wrap onto each other)."""
+    from collide.dem.neighbours import build_verlet
+
+    rng = np.random.default_rng(7 + columns)
+    R, skin = 0.01, 0.004
+    length = (columns + 0.5) * (2 * R + skin)  # cells of at least 2 R_max + skin
+    n, n_base = 30, 6
+    radii = np.concatenate([rng.uniform(0.5, 1.0, n) * R, np.full(n_base, R)])
+    pos = np.column_stack([rng.uniform(0, length, n + n_base), rng.uniform(0, 0.1, n + n_base)])
+    start = np.empty(n + 1, dtype=np.int64)
+    nbr = np.empty(20 * n, dtype=np.int64)
+    count = build_verlet(pos.copy(), radii, n, length, skin, 4 * (n + n_base) + 16, start, nbr)
+    assert count <= nbr.size and start[n] == count
+    want = brute_rows(pos, radii, n, length, skin)
+    got = [sorted(int(j) for j in nbr[start[i]:start[i + 1]]) for i in range(n)]
+    assert got == want
+    assert sum(map(len, want)) > n  # the sets are not trivial
+
+
+@pytest.mark.parametrize("x_mid", [0.0, 1 / 3, 2 / 3])
+def test_contact_force_across_each_edge_of_three_cells(x_mid):
+    """A chute three cells long: a touching pair straddling each cell edge (the periodic
+    seam among them) feels the Hertz force kappa xi^(3/2) once, kappa = (4/3) E* sqrt(R_eff),
+    E* = Y/(2(1-nu^2)); counted twice if the list held the pair twice."""
+    R, skin, xi = 0.01, 0.004, 1e-4
+    length = 3.5 * (2 * R + skin)
+    x0 = x_mid * length
+    pos = [[(x0 - 0.5 * (2 * R - xi)) % length, 0.2], [(x0 + 0.5 * (2 * R - xi)) % length, 0.2],
+           [(x0 + 0.5 * length) % length, 0.05]]  # a third sphere, far from both
+    s = gas(pos, np.zeros((3, 2)), [R, R, R], length, skin=skin, damping=False,
+            impact_speed=1.0)
+    force, _ = dem.simulate.contact_forces(s, s.positions)
+    kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(R / 2)
+    fn = kappa * xi**1.5
+    np.testing.assert_allclose(force, [[-fn, 0.0], [fn, 0.0], [0.0, 0.0]], rtol=1e-9,
+                               atol=1e-9 * fn)
+
+
+def test_a_state_from_a_scene_of_another_skin_gets_a_new_list():
+    """A state whose list was built for a much smaller skin, advanced in a scene with the
+    default one: its list cannot hold a pair that is 0.9 skin apart and closing, so it must
+    be rebuilt; the run must equal the one from the scene's own initial state. A state whose
+    list is of the scene's skin is reused (no build in a step of small motion)."""
+    R, skin, V = 0.02, 0.004, 1.0
+    d = 2 * R + 0.9 * skin
+    pos = [[0.2, 0.2], [0.2 + d, 0.2], [0.05, 0.01]]
+    vel = [[V, 0.0], [-V, 0.0], [0.0, 0.0]]
+    big = gas(pos, vel, [R, R, 0.01], 0.44, skin=skin, impact_speed=2 * V)
+    tiny = big.replace(skin=1e-3 * skin)
+    dt = suggest_timestep(big)
+    steps = int((0.45 * skin / V + 3 * dem.collision_time(big)) / dt)
+    ref = advance(big, initial_state(big), steps, dt)
+    got = advance(big, initial_state(tiny), steps, dt)
+    np.testing.assert_allclose(got.velocities, ref.velocities, rtol=0, atol=1e-12 * V)
+    assert float(ref.velocities[1, 0] - ref.velocities[0, 0]) > 0.5 * V  # they collided
+    stats = {}
+    advance(big, initial_state(big), 1, dt, stats=stats)
+    assert stats["n_builds"] == 0
+
+
+def test_too_many_spheres_for_the_32_bit_list_at_the_bound():
+    """The kernel's list is int32 with room for 32 entries per sphere: 2^31 / 32 =
+    67108864 spheres (mobile + base) are allowed, one more is refused naming n. (A stand-in
+    scene: the check comes before anything else is read from it.)"""
+    from types import SimpleNamespace
+
+    from collide.errors import InputError
+
+    bound = 2**31 // 32
+    with pytest.raises(InputError, match=f"n = {bound + 1} spheres is invalid"):
+        dem.simulate._kernel(SimpleNamespace(n=bound - 9, n_base=10), None, None)
+    with pytest.raises(AttributeError):  # past the check: the stand-in has no more fields
+        dem.simulate._kernel(SimpleNamespace(n=bound - 10, n_base=10), None, None)

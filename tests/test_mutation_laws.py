@@ -8,6 +8,7 @@ mpmath quadrature), not from collide's own output.
 """
 
 import math
+import re
 
 import mpmath
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 
 import collide
 from collide import collision
+from collide.errors import InputError
 from collide.reference import reference
 
 STEEL, GLASS, CHUTE = (collide.material(n) for n in ("steel", "glass", "chute"))
@@ -76,13 +78,14 @@ def test_elastic_duration_and_compression_in_seconds(g):
     kappa = hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS)
     _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
     x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
-    integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
+    with mpmath.workdps(30):  # at the default 15 digits the quadrature is 3e-10 off
+        integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
     t_c = 2 * x_max / g * integral
     for args in ((STEEL, R_STEEL, GLASS, R_GLASS), (GLASS, R_GLASS, STEEL, R_STEEL)):
         out = collision.collision_for(g, *args, A=0.0, end="geometric")
         assert out["b"] == 0.0
         assert out["e"] == pytest.approx(1.0, abs=1e-13)
-        assert out["duration_s"] == pytest.approx(t_c, rel=1e-11)
+        assert out["duration_s"] == pytest.approx(t_c, rel=1e-11, abs=0)
     # the maximal compression of the diffrax solve, in units of xi_0 (eq. 7), back in metres
     xi0 = (1.25 * m_eff / kappa) ** 0.4 * g**0.8
     res = collision.collision(0.0, end="geometric")
@@ -147,11 +150,12 @@ def test_elastic_duration_law_against_quadrature():
     """contact.elastic_duration(m_eff, kappa, g): (2 x_max / g) int_0^1 du / sqrt(1 - u^(5/2))."""
     from collide import contact
 
-    integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
+    with mpmath.workdps(30):  # at the default 15 digits the quadrature is 3e-10 off
+        integral = float(mpmath.quad(lambda u: 1 / mpmath.sqrt(1 - u**2.5), [0, 1]))
     for m_eff, kappa, g in ((1e-3, 1e8, 0.5), (2.0, 3e10, 7.0)):
         x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
         assert contact.elastic_duration(m_eff, kappa, g) == pytest.approx(
-            2 * x_max / g * integral, rel=1e-12)
+            2 * x_max / g * integral, rel=1e-12, abs=0)
 
 
 def test_dimensionless_force_and_rhs_are_eq6():
@@ -204,3 +208,126 @@ def test_batched_solver_agrees_with_the_reference():
         ref = reference(b, geometric=False)
         assert float(out["e"][k]) == pytest.approx(float(ref.e_force), rel=1e-10)
         assert float(out["duration"][k]) == pytest.approx(float(ref.duration_force), rel=1e-9)
+
+
+# --- session 6: survivors of the mutation run on the current code (docs/mutation.md) -------
+# The jax.numpy back end of the fast evaluator (collide.restitution / duration called with a
+# jax array): its Horner loop, its large-b tails and its small-b derivative series.
+JAX_CASES = {("e", "force"): [1e-4, 0.5, 50.0, 3e3],  # 3e3: beyond the fit (B = 1e3)
+             ("duration", "force"): [0.5, 50.0, 3e3],
+             ("e", "geometric"): [0.5, 5.0],
+             ("duration", "geometric"): [0.5, 50.0, 150.0]}  # 150: beyond the fit (B = 100)
+
+
+@pytest.mark.parametrize("quantity, end", sorted(JAX_CASES))
+def test_fast_jax_back_end_against_reference(quantity, end):
+    """1e-10 relative (the fit is right to ~1e-12, the tails to ~1e-13): a Horner loop that
+    skips a coefficient is off by ~1e-3, a force tail for a geometric one by O(1)."""
+    import jax.numpy as jnp
+
+    bs = JAX_CASES[quantity, end]
+    fn = collision.restitution if quantity == "e" else collision.duration
+    got = np.asarray(fn(jnp.asarray(bs), end=end))
+    want = [float(getattr(reference(b, geometric=end == "geometric"), quantity)(end))
+            for b in bs]
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=0)
+
+
+@pytest.mark.parametrize("end", ["force", "geometric"])
+def test_fast_jax_derivative_inside_the_small_b_series(end):
+    """de/db and dtau_c/db below s_max^2 = 2.5e-3, where the derivative comes from the
+    shipped power series in sqrt(b): against an 8th-order difference of the mpmath
+    reference (1e-9 relative; measured <= 9e-13, tests/test_restitution_jax.py)."""
+    import jax
+    import jax.numpy as jnp
+
+    from collide.reference import derivative
+
+    bs = [1e-4, 1e-3]
+    for quantity, fn in (("e", collision.restitution), ("duration", collision.duration)):
+        got = np.asarray(jax.vmap(jax.grad(lambda b: fn(b, end=end)))(jnp.asarray(bs)))
+        want = [float(derivative(b, quantity, end, digits=25)) for b in bs]
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=0, err_msg=quantity)
+
+
+@pytest.mark.parametrize("end", ["force", "geometric"])
+def test_traced_b_of_zero_is_valid(end):
+    """b = 0 (no damping) is a valid input also under jax.jit: e = 1 exactly (elastic), and
+    the duration is the elastic one (2 x_max / g) int_0^1 du / sqrt(1 - u^(5/2)) with
+    x_max = 1 in units of xi_0, g = 1, the integral in closed form (2/5) B(2/5, 1/2); a
+    traced b < 0 is refused at run time."""
+    import jax
+
+    integral = float(0.4 * mpmath.beta(0.4, 0.5))
+    e = jax.jit(lambda b: collision.restitution(b, end=end))(0.0)
+    tau = jax.jit(lambda b: collision.duration(b, end=end))(0.0)
+    assert float(e) == pytest.approx(1.0, abs=1e-14)
+    assert float(tau) == pytest.approx(2 * integral, rel=1e-12, abs=0)
+    with pytest.raises(Exception, match="b is invalid"):
+        jax.block_until_ready(jax.jit(lambda b: collision.restitution(b, end=end))(-0.1))
+
+
+def test_trajectory_of_an_elastic_impact():
+    """collision(0, trajectory=True): tau ascends from 0 (contact: x = 0, v = 1) to the
+    reference duration, the return at v = -1, and the energy v^2/2 + x^(5/2)/2 of eq. (6)
+    (x'' = -(5/4) x^(3/2)) stays 1/2 at every point. (One case: each end compiles its own
+    solver, ~5 s; tests/test_collision.py::test_trajectory has b = 0.5.)"""
+    res = collision.collision(0.0, end="geometric", trajectory=True, n_points=41)
+    tau, x, v = res.trajectory
+    assert tau.shape == x.shape == v.shape == (41,)
+    assert tau[0] == 0.0 and abs(x[0]) < 1e-15 and v[0] == pytest.approx(1.0, abs=1e-15)
+    assert np.all(np.diff(tau) > 0)
+    assert tau[-1] == pytest.approx(float(reference(0.0).duration_geometric), rel=1e-10)
+    assert v[-1] == pytest.approx(-1.0, abs=1e-11) and abs(x[-1]) < 1e-12
+    np.testing.assert_allclose(0.5 * v**2 + 0.5 * np.abs(x) ** 2.5, 0.5, rtol=0, atol=1e-11)
+    assert x.max() == pytest.approx(1.0, abs=2e-3)  # the grid's point nearest x_max = 1
+
+
+def test_damping_si_hand_worked_and_overflow_named():
+    """b = (3/2)(5/4)^(3/5) A (kappa/m_eff)^(2/5) g^(1/5) (eq. 6) from plain SI numbers, for
+    a scalar and an array of speeds; a radius whose mass leaves float64 is named with the
+    speed in an InputError (b would be NaN)."""
+    A, g = 2e-6, np.array([0.3, 2.0])
+    kappa = hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS)
+    _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
+    want = 1.5 * 1.25**0.6 * A * (kappa / m_eff) ** 0.4 * g**0.2
+    kw = dict(Y=STEEL.Y, nu=STEEL.nu, rho=STEEL.rho, A=A, radius_1=R_STEEL, radius_2=R_GLASS,
+              Y_2=GLASS.Y, nu_2=GLASS.nu, rho_2=GLASS.rho)
+    assert collision.damping_si(float(g[0]), **kw) == pytest.approx(want[0], rel=1e-13, abs=0)
+    np.testing.assert_allclose(collision.damping_si(g, **kw), want, rtol=1e-13)
+    for r in (1e-150, 1e150):
+        named = re.escape(f"radius_1 = {r!r}, impact_speed = 1.0 are invalid")
+        with pytest.raises(InputError, match=named):
+            collision.damping_si(1.0, Y=STEEL.Y, nu=STEEL.nu, rho=STEEL.rho, A=A, radius_1=r)
+
+
+def test_alpha_range_of_a_material_hand_worked():
+    """Under scale() Y' = alpha Y and A' = sqrt(alpha) A (rho, nu invariant), each within
+    1e-100 .. 1e100: for the chute material (Y = 8e9 Pa, A = 2e-5 s) alpha is in
+    [1e-100/Y, 1e100/Y] (A's bounds, (1e+-100/A)^2, are wider); naive_scale keeps a
+    material whole, so any alpha > 0 is allowed."""
+    from collide.scaling import alpha_range, naive_scale, scale
+
+    lo, hi = alpha_range(CHUTE)
+    assert lo == pytest.approx(1e-100 / 8e9, rel=1e-12, abs=0)
+    assert hi == pytest.approx(1e100 / 8e9, rel=1e-12, abs=0)
+    lo_s, hi_s = alpha_range(STEEL)  # A unknown: Y alone
+    assert (lo_s, hi_s) == (pytest.approx(1e-100 / 2.06e11, rel=1e-12, abs=0),
+                            pytest.approx(1e100 / 2.06e11, rel=1e-12, abs=0))
+    assert alpha_range(CHUTE, naive=True) == (0.0, math.inf)
+    assert scale(CHUTE, 0.5 * hi).Y == pytest.approx(0.5 * hi * 8e9, rel=1e-12, abs=0)
+    with pytest.raises(InputError, match="alpha = "):
+        scale(CHUTE, 2 * hi)
+    assert naive_scale(CHUTE, 2 * hi).Y == CHUTE.Y
+
+
+def test_materials_json_keeps_non_ascii_text(tmp_path):
+    """save_materials writes UTF-8 text that a person can read (like its TOML): the
+    source "Pöschel, Salueña & Schwager" appears as typed, not as \\u escapes, and the file
+    loads back to the same material."""
+    from collide.materials import load_materials, save_materials
+
+    path = save_materials(tmp_path / "m.json", STEEL)
+    text = path.read_text(encoding="utf-8")
+    assert "Pöschel, Salueña" in text and "\\u00" not in text
+    assert load_materials(path)["steel"] == STEEL
