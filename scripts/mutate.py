@@ -158,6 +158,10 @@ EQUIVALENT = {
     "m86d0d1": "ncx >= 3 vs ncx > 3 in build_list's column: for ncx == 3 the columns searched "
                "are 0, 1, 2 either way (kx instead of (ix - 1 + kx) % 3); the same pairs are "
                "listed, only their order in a row (the rounding of a force sum) can change",
+    "m3cfb7e": "the strips' merge tests res[t, 6] (a status, >= 0 always) for res[t, 5] (the "
+               "failing sphere or -1): a strip without a move failure then copies -1 into "
+               "mbad, so mbad < 0 still lets the next strip in; the first failing strip wins "
+               "either way",
     "m502712": "unreachable: _pair's overflow branch needs pair() to return a non-finite or "
                "non-positive kappa or m_eff, and pair() raises for those itself "
                "(check.result; an ArithmeticError becomes NaN first)",

@@ -336,3 +336,26 @@ def test_too_many_spheres_for_the_32_bit_list_at_the_bound():
         dem.simulate._kernel(SimpleNamespace(n=bound - 9, n_base=10), None, None)
     with pytest.raises(AttributeError):  # past the check: the stand-in has no more fields
         dem.simulate._kernel(SimpleNamespace(n=bound - 10, n_base=10), None, None)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_kernel_with_no_steps_only_evaluates_the_forces(threads):
+    """The kernel's contract for nsteps = 0 (``make_advance``): build the list and set the
+    accelerations, move nothing and kick no velocity, whatever dt the parameters carry
+    (collide's own callers pass dt = 0). Against initial_state's accelerations (dt = 0)
+    and the given velocities and spins, in the list's order."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s = dem.chute_scene(n_particles=60, length=1.0, seed=3)
+    st = initial_state(s)
+    k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+    vel, spin, acc_ref = k.vel.copy(), k.spin.copy(), k.acc.copy()
+    k.acc[:] = 0.0
+    out = K.make_advance(*S._flags(s), threads)(k, S.params(s, suggest_timestep(s)), nbr,
+                                                 built, 0)
+    assert out[0] == K.OK and out[1] == 0
+    np.testing.assert_array_equal(k.vel, vel)
+    np.testing.assert_array_equal(k.spin, spin)
+    np.testing.assert_allclose(k.acc, acc_ref, rtol=1e-12, atol=1e-12 * np.abs(acc_ref).max())
+    assert np.abs(acc_ref[:, 1]).max() > 1.0  # gravity and contacts: not a trivial state
