@@ -158,14 +158,38 @@ def test_numbering_does_not_change_the_physics(flowing):
     assert not np.array_equal(a.order, np.arange(s.n))  # the kernel did reorder
 
 
-@pytest.mark.parametrize("threads", [2, 4, 24])
-def test_parallel_kernel(flowing, threads):
-    """Threads: equal to the serial kernel to rounding, bit-identical run to run (four
-    strips of 1.5 m: every strip has spheres partnered across both its boundaries;
+@pytest.fixture(scope="module")
+def settled():
+    """150 spheres settled for 0.6 s on a level 1 m chute: a dense bed (about 130
+    contacts), some of them across the periodic seam."""
+    s = chute_scene(n_particles=150, length=1.0, seed=2, slope_deg=0.0)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), 60000, dt)
+    return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
+
+
+def _touching_across_the_seam(s, st):
+    """Touching mobile pairs whose centres lie on both sides of x = 0 (brute force)."""
+    d = st.positions[None, :, :] - st.positions[:, None, :]
+    seam = np.abs(d[..., 0]) > 0.5 * s.length
+    d[..., 0] -= s.length * np.round(d[..., 0] / s.length)
+    touch = np.hypot(d[..., 0], d[..., 1]) < s.radii[:, None] + s.radii[None, :]
+    np.fill_diagonal(touch, False)
+    return int((touch & seam).sum()) // 2
+
+
+@pytest.mark.parametrize("scene, threads", [("flowing", 2), ("flowing", 4), ("flowing", 24),
+                                            ("settled", 2), ("settled", 3)])
+def test_parallel_kernel(request, scene, threads):
+    """Threads: equal to the serial kernel to rounding, bit-identical run to run. Flowing,
+    four strips of 1.5 m: every strip has spheres partnered across both its boundaries;
     24 strips of 5 rows: some touching pairs lie two or more strips apart, so their
-    shares skip the strips between)."""
-    s, dt = flowing
+    shares skip the strips between. Settled: a dense bed with contacts across the
+    periodic seam, whose shares go from the first strip to the last."""
+    s, dt = request.getfixturevalue(scene)
     st = initial_state(s)
+    if scene == "settled":
+        assert _touching_across_the_seam(s, st) >= 3
     stats = {}
     a1 = advance(s, st, 1000, dt, threads=threads, stats=stats)
     assert stats["n_builds"] >= 2  # the list's rows are rebuilt with it

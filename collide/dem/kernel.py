@@ -84,8 +84,9 @@ list order (columns of cells, so strips are slabs of the chute). One parallel re
 runs phases 1 and 2 of each strip, adding into the strip's own accumulator
 ``forces[t]``; a second runs phase 3, where strip t first moves into ``forces[t]`` what
 earlier strips u < t added to its rows (the half list gives a row partners in its own
-or later strips only, and only rows below ``reach[u]``, a few columns into the next
-strip, get shares from strip u), then finishes its rows as the serial kernel does.
+or later strips only; the rows with partners in earlier strips, a few columns at each
+end of a strip where the period wraps, are listed at each build), then finishes its
+rows as the serial kernel does.
 No races; the result is bit-identical from run to run for a fixed thread count, and
 to the serial kernel except at rounding for spheres with partners in two strips.
 """
@@ -571,39 +572,48 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
-def _strip_finish(k, p, t, lo, hi, forces, reach, vp, wp, h, drift, use_vel, rotation):
+def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel, rotation):
     """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
-    to its rows (rows below ``reach[u]`` only) moved into ``forces[t]``, then
-    :func:`_finish_rows`."""
+    to its rows ``rows[recv[t]:recv[t + 1]]`` moved into ``forces[t]`` in strip order,
+    then :func:`_finish_rows`."""
     numba.literally(use_vel)
     numba.literally(rotation)
     out = forces[t]
-    for u in range(t):
-        src = forces[u]
-        for i in range(lo, min(hi, reach[u])):
-            out[i, 0] += src[i, 0]
-            out[i, 1] += src[i, 1]
-            out[i, 2] += src[i, 2]
-            src[i, 0] = 0.0
-            src[i, 1] = 0.0
-            src[i, 2] = 0.0
+    for r in range(recv[t], recv[t + 1]):
+        i = rows[r]
+        for u in range(t):
+            out[i, 0] += forces[u, i, 0]
+            out[i, 1] += forces[u, i, 1]
+            out[i, 2] += forces[u, i, 2]
+            forces[u, i, 0] = 0.0
+            forces[u, i, 1] = 0.0
+            forces[u, i, 2] = 0.0
     return _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation)
 
 
 @numba.njit(cache=True)
-def _reach(start, nbr, bounds, n):
-    """Per strip t: one past the highest mobile row that its list entries name (the
-    rows of later strips that get shares in ``forces[t]``)."""
+def _receivers(start, nbr, bounds, n):
+    """The rows that list entries of earlier strips name (their shares lie in those
+    strips' accumulators), per strip: rows ``rows[recv[t]:recv[t + 1]]`` of strip t,
+    ascending. Returns (recv, rows)."""
     T = bounds.size - 1
-    reach = np.empty(T, dtype=np.int64)
-    for t in range(T):
-        r = bounds[t + 1]
-        for m in range(start[bounds[t]], start[bounds[t + 1]]):
+    mark = np.zeros(n, dtype=np.bool_)
+    for u in range(T):
+        for m in range(start[bounds[u]], start[bounds[u + 1]]):
             j = nbr[m]
-            if j < n and j >= r:
-                r = j + 1
-        reach[t] = r
-    return reach
+            if j < n and j >= bounds[u + 1]:
+                mark[j] = True
+    recv = np.zeros(T + 1, dtype=np.int64)
+    rows = np.empty(int(mark.sum()), dtype=np.int64)
+    c = 0
+    for t in range(T):
+        recv[t] = c
+        for i in range(bounds[t], bounds[t + 1]):
+            if mark[i]:
+                rows[c] = i
+                c += 1
+    recv[T] = c
+    return recv, rows
 
 
 @numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
@@ -620,7 +630,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         bounds[t] = (t * n) // T
     res = np.zeros((T, 8))  # per strip: the results of its phases
     kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-    reach = _reach(k.start, nbr, bounds, n)
+    recv, rows = _receivers(k.start, nbr, bounds, n)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -633,7 +643,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             nbr = _rebuild(k, p, nbr, vp, wp)
             n_builds += 1
             kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-            reach = _reach(k.start, nbr, bounds, n)
+            recv, rows = _receivers(k.start, nbr, bounds, n)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
@@ -644,8 +654,8 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
         for t in numba.prange(T):
             # (a strip's rows get shares from rows of their own and earlier strips only)
-            d2, mb, mw, kb = _strip_finish(k, p, t, bounds[t], bounds[t + 1], forces, reach,
-                                           vp, wp, h, drift, use_vel, rotation)
+            d2, mb, mw, kb = _strip_finish(k, p, t, bounds[t], bounds[t + 1], forces, recv,
+                                           rows, vp, wp, h, drift, use_vel, rotation)
             res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
         # strips in row order: the first failure of each check is the serial kernel's
         st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
