@@ -158,6 +158,9 @@ EQUIVALENT = {
     "m86d0d1": "ncx >= 3 vs ncx > 3 in build_list's column: for ncx == 3 the columns searched "
                "are 0, 1, 2 either way (kx instead of (ix - 1 + kx) % 3); the same pairs are "
                "listed, only their order in a row (the rounding of a force sum) can change",
+    "m289a5b": "the threaded loop's initial bad_i = -1 -> 1 (as mb748de in the serial one): "
+               "the step loop runs at least once, also for nsteps = 0, and _outcome "
+               "overwrites status, bad_i, bad_j and done at every step",
     "m3cfb7e": "the strips' merge tests res[t, 6] (a status, >= 0 always) for res[t, 5] (the "
                "failing sphere or -1): a strip without a move failure then copies -1 into "
                "mbad, so mbad < 0 still lets the next strip in; the first failing strip wins "

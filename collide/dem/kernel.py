@@ -695,7 +695,8 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
     threads = int(threads)
-
+    # (compiled closures with the flags as constants: called from Python with plain bools,
+    # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
         @numba.njit(cache=True, fastmath=_FASTMATH)
         def advance_serial(k, p, nbr, built, nsteps):
