@@ -27,11 +27,17 @@ def flowing():
     return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
 
 
-def brute_pairs(pos, radii, n, length, skin):
-    """All pairs (i, j), i mobile, j > i, closer than R_i + R_j + skin (minimum image)."""
+def brute_close(pos, radii, n, length, skin=0.0):
+    """(n, N): mobile sphere i and sphere j closer than R_i + R_j + skin (minimum image,
+    O(N^2); the diagonal is True)."""
     d = pos[None, :, :] - pos[:n, None, :]
     d[..., 0] -= length * np.round(d[..., 0] / length)
-    close = np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
+    return np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
+
+
+def brute_pairs(pos, radii, n, length, skin):
+    """All pairs (i, j), i mobile, j > i, closer than R_i + R_j + skin (minimum image)."""
+    close = brute_close(pos, radii, n, length, skin)
     return {(i, j) for i, j in zip(*np.nonzero(close)) if j > i}
 
 
@@ -170,10 +176,9 @@ def settled():
 
 def _touching_across_the_seam(s, st):
     """Touching mobile pairs whose centres lie on both sides of x = 0 (brute force)."""
-    d = st.positions[None, :, :] - st.positions[:, None, :]
-    seam = np.abs(d[..., 0]) > 0.5 * s.length
-    d[..., 0] -= s.length * np.round(d[..., 0] / s.length)
-    touch = np.hypot(d[..., 0], d[..., 1]) < s.radii[:, None] + s.radii[None, :]
+    x = st.positions[:, 0]
+    seam = np.abs(x[None, :] - x[:, None]) > 0.5 * s.length
+    touch = brute_close(st.positions, s.radii, s.n, s.length)
     np.fill_diagonal(touch, False)
     return int((touch & seam).sum()) // 2
 
@@ -298,9 +303,7 @@ def _strips_spanned(s, st, strips):
     n = s.n
     strip = _strip_of(n, strips)
     pos, radii = st.positions[st.order], s.radii[st.order]  # list order
-    d = pos[None, :, :] - pos[:, None, :]
-    d[..., 0] -= s.length * np.round(d[..., 0] / s.length)
-    i, j = np.nonzero(np.hypot(d[..., 0], d[..., 1]) < radii[:, None] + radii[None, :])
+    i, j = np.nonzero(brute_close(pos, radii, n, s.length))
     return int(np.abs(strip[i] - strip[j]).max())
 
 
