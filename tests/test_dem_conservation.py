@@ -7,16 +7,7 @@ from collide.dem import (Scene, advance, chute_scene, collision_time, initial_st
                          total_energy)
 from collide.materials import material
 
-
-def touching_pairs(scene, state):
-    """Set of touching pairs by brute force (an independent count of contacts)."""
-    pos = np.vstack([state.positions, scene.base_positions])
-    r = np.concatenate([scene.radii, scene.base_radii])
-    d = pos[:, None, :] - pos[None, :, :]
-    d[..., 0] -= scene.length * np.round(d[..., 0] / scene.length)
-    touch = np.hypot(d[..., 0], d[..., 1]) < r[:, None] + r[None, :]
-    i, j = np.nonzero(np.triu(touch, 1))
-    return {(a, b) for a, b in zip(i, j) if a < scene.n}
+from _dem import touching_pairs
 
 
 def test_energy_conserved_without_dissipation():

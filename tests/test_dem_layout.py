@@ -17,13 +17,17 @@ from collide.dem.neighbours import build_list, min_length
 from collide.dem.simulate import Arrays, kinetic_energy
 from collide.materials import material
 
+from _dem import touching_pairs
+
 
 @pytest.fixture(scope="module")
 def flowing():
-    """120 spheres released on a 1.5 m chute and flowing for 0.15 s (dense, touching)."""
+    """120 spheres released on a 1.5 m chute and flowing for 1 s: a dense flow (40-80
+    contacts at a time; after 0.2 s, as before, the spheres were still falling apart from
+    the lattice, with 1-4 contacts, too few for the claims below)."""
     s = chute_scene(n_particles=120, length=1.5, seed=2)
     dt = suggest_timestep(s)
-    st = advance(s, initial_state(s), 20000, dt)
+    st = advance(s, initial_state(s), 100000, dt)
     return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
 
 
@@ -101,19 +105,29 @@ def test_pairs_at_cell_edges():
     assert {(0, 1), (2, 3), (4, 5), (6, 7)} <= listed and (8, 9) not in listed
 
 
-def test_state_round_trip_and_chunked_runs(flowing):
-    """A state rebuilt from its dict steps bit-identically, and 3000 steps in three calls
-    are 3000 steps in one (the list travels with the state; it is rebuilt by the skin
-    criterion only)."""
+@pytest.mark.parametrize("threads", [1, 2])
+def test_state_round_trip_and_chunked_runs(flowing, threads):
+    """A state rebuilt from its dict steps bit-identically, and 3000 steps of the dense
+    flow in three calls, or cut at 39 random steps, are the same bits as in one
+    call: the list travels with the state (rebuilt by the skin criterion only), and the
+    kicks and drifts at a call's ends round as inside a call (before they were written
+    with explicit fused multiply-adds, LLVM fused them differently there, and a run
+    depended on how it was split into calls at the level of rounding)."""
     s, dt = flowing
-    st = advance(s, initial_state(s), 50, dt)
+    st = advance(s, initial_state(s), 50, dt, threads=threads)
     assert st.has_list
     again = State(**{k: np.array(v) for k, v in st.as_dict().items()})
     stats = {}
-    one = advance(s, st, 3000, dt, stats=stats)
-    parts = advance(s, advance(s, advance(s, again, 1000, dt), 1500, dt), 500, dt)
+    one = advance(s, st, 3000, dt, stats=stats, threads=threads)
+    parts = advance(s, advance(s, advance(s, again, 1000, dt, threads=threads), 1500, dt,
+                                       threads=threads), 500, dt, threads=threads)
+    cuts = np.sort(np.random.default_rng(threads).choice(np.arange(1, 3000), 39, replace=False))
+    many = st
+    for n in np.diff(np.concatenate([[0], cuts, [3000]])):
+        many = advance(s, many, int(n), dt, threads=threads)
     for f in dataclasses.fields(State):
         np.testing.assert_array_equal(getattr(one, f.name), getattr(parts, f.name))
+        np.testing.assert_array_equal(getattr(one, f.name), getattr(many, f.name))
     assert 1 <= stats["n_builds"] < 300  # rebuilt, but far from every step
     assert {k for k, v in st.as_dict().items()} == {f.name for f in dataclasses.fields(State)}
 
@@ -129,17 +143,22 @@ def test_stale_list_misses_no_contact(flowing, kind):
         s = chute_scene(n_particles=120, length=1.5, seed=2)
         s = s.replace(velocities=np.random.default_rng(3).normal(0.0, 3.0, (s.n, 2)))
     st = initial_state(s)
-    stats_d, stats_0 = {}, {}
+    stats_d = {}
     a = advance(s, st, 3000, dt, stats=stats_d)
-    b = advance(s.replace(skin=0.0), st, 3000, dt, stats=stats_0)
-    assert stats_0["n_builds"] == 3000 and stats_d["n_builds"] < 600
+    b, formed, n_builds = st, set(), 0
+    for _ in range(150):  # (calls of 20 steps are the same steps as one call)
+        stats_0 = {}
+        b = advance(s.replace(skin=0.0), b, 20, dt, stats=stats_0)
+        n_builds += stats_0["n_builds"]
+        formed |= touching_pairs(s, b)
+    assert n_builds == 3000 and 2 < stats_d["n_builds"] < 600
+    # contacts that began during the run (seen every 20 steps; a contact lasts about
+    # 40 steps), which the reused list had to hold: about 150 in both cases
+    assert len(formed - touching_pairs(s, st)) >= 50
     scale = float(s.radii.mean())
     np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(a.velocities, b.velocities, rtol=0,
                                atol=1e-7 * np.abs(b.velocities).max())
-    moved = np.hypot(*(a.positions - st.positions).T)
-    assert np.median(moved) > 2 * s.skin  # the flow rearranged the contacts meanwhile
-    assert stats_d["n_builds"] > 2
 
 
 def test_numbering_does_not_change_the_physics(flowing):

@@ -5,17 +5,26 @@ import json
 import numpy as np
 import pytest
 
-from collide.dem import (SimulationError, chute_scene, collision_time, density_profile,
-                         load_frames, load_series, run, steady_state, time_averaged_profiles)
+from collide.dem import (SimulationError, advance, chute_scene, collision_time, density_profile,
+                         initial_state, load_frames, load_series, run, steady_state,
+                         suggest_timestep, time_averaged_profiles)
 from collide.dem import runner as runner_module
 from collide.dem.observe import disc_area_below, granular_temperature
+
+from _dem import touching_pairs
 
 
 @pytest.fixture(scope="module")
 def small():
-    # 0.05 s simulated in outputs of 0.01 s and checkpoints every 0.02 s
-    return chute_scene(n_particles=60, length=1.0, seed=5, duration=0.05, output_interval=0.01,
-                       checkpoint_interval=0.02)
+    """A flowing pack (60 spheres, about 20 contacts: released 0.6 s earlier; straight
+    from the lattice the run would have none), 0.05 s simulated in outputs of 0.01 s and
+    checkpoints every 0.02 s."""
+    s = chute_scene(n_particles=60, length=1.0, seed=5, duration=0.05, output_interval=0.01,
+                    checkpoint_interval=0.02)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), int(0.6 / dt), dt)
+    assert len(touching_pairs(s, st)) >= 10
+    return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins)
 
 
 def _same_state(a, b):

@@ -6,14 +6,17 @@ import pytest
 from collide import naive_scale, scale, symbolic
 from collide.dem import advance, chute_scene, initial_state, suggest_timestep
 
+from _dem import touching_pairs
+
 
 @pytest.fixture(scope="module")
 def dense():
-    """A dense flowing chute: 200 spheres released from the lattice and settled for
-    0.3 s (every sphere then touches others; the pack slides down the slope)."""
+    """A dense flowing chute: 200 spheres released from the lattice, flowing for 1.07 s
+    (about 130 contacts; after the 0.3 s used before, only 29), sliding down the slope."""
     s = chute_scene(n_particles=200, length=2.0, seed=1)
     dt = suggest_timestep(s, 50)  # the step this test was calibrated at (1e-9 over 2000)
-    st = advance(s, initial_state(s), 40000, dt)
+    st = advance(s, initial_state(s), 140000, dt)
+    assert len(touching_pairs(s, st)) >= 100
     return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
 
 

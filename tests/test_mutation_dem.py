@@ -99,25 +99,30 @@ def test_long_run_default_skin_equals_rebuild_every_step(damping):
         assert e1 == pytest.approx(e0, rel=1e-4)
 
 
-def test_rebuilds_of_a_sphere_in_uniform_motion():
+@pytest.mark.parametrize("threads", [1, 2])
+def test_rebuilds_of_a_sphere_in_uniform_motion(threads):
     """One sphere at speed v: the list must be rebuilt before it has moved skin/2 since the
     last build, and need not be earlier: at the first step whose move exceeds skin/2, every
     k = floor(skin / (2 v dt)) + 1 steps after the first build (a companion far away at
     rest keeps the box legal). At most one extra build is allowed. The first build is
     made by ``initial_state`` (the list travels in the state), so ``advance`` itself
-    counts the rebuilds after it."""
+    counts the rebuilds after it. ``max_displacement`` is the trigger, k v dt. Serial
+    and on 2 threads (the two stepping loops keep these counts each)."""
     v, skin = 0.7, 0.002
     s = gas([[0.1, 0.1], [0.1, 0.4]], [[v, 0.0], [0.0, 0.0]], [0.01, 0.01], 1.0, skin=skin,
             impact_speed=1.0)
     dt = 1e-4
     for nsteps in (50, 333):
         stats = {}
-        st = advance(s, initial_state(s), nsteps, dt, stats=stats)
+        st = advance(s, initial_state(s), nsteps, dt, stats=stats, threads=threads)
         moved = v * nsteps * dt
         k = math.floor(0.5 * skin / (v * dt)) + 1
         lazy = 1 + (nsteps - 1) // k
         assert lazy - 1 <= stats["n_builds"] <= lazy
         assert st.positions[0, 0] == pytest.approx(0.1 + moved, rel=1e-12)
+        # the largest move since a build, the one that triggers each rebuild included:
+        # k steps, every build interval alike (not only the last one's)
+        assert stats["max_displacement"] == pytest.approx(k * v * dt, rel=1e-9)
         assert stats["max_displacement"] <= 0.5 * skin + v * dt
 
 

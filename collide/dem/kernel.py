@@ -16,6 +16,8 @@ explicit second-order velocity predictor (Adams-Bashforth 2):
 and the same for the spins with the torques. Without damping and friction
 the forces depend on positions only and this is plain, symplectic velocity
 Verlet. (LAMMPS's ``fix nve/sphere`` evaluates the damping at v_{1/2}.)
+The updates are written with explicit fused multiply-adds (:func:`_fma`), so that
+a run split into calls is the same run, bit for bit.
 
 Contact onset. The damping force (3), (3/2) A kappa sqrt(xi) dxi/dt, rises as
 sqrt(t - t_0) when a contact begins at t_0 between two steps; the kicks of
@@ -98,6 +100,8 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from .. import contact
 from .neighbours import build_list
@@ -166,6 +170,25 @@ class Kernel(NamedTuple):
 _FASTMATH = {"afn", "arcp", "contract"}
 
 
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's fma, which is never split into a multiply and an add).
+
+    The kicks, drifts, predictions and accelerations of :func:`_finish` and :func:`_move`
+    are written with it. With "contract" alone, LLVM fuses a multiply and an add only
+    where the product has one use: inside a call the two half kicks share h a (one
+    product, two adds, not fused), at a call's end and the next call's start they do not
+    (each fused). A run split into calls then differed from the same run in one call at
+    the level of rounding (a dense 120-sphere flow in 24 calls: 220 of 240 coordinates
+    after 6000 steps), and chaos makes that a different trajectory."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
 @numba.njit(inline="always", cache=True)
 def hurwitz_zeta_m12(a):
     """Hurwitz zeta(-1/2, a) for 0 < a <= 1 (to ~1e-9): 8 terms and Euler-Maclaurin."""
@@ -195,15 +218,15 @@ def _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation):
 
     Returns (squared move since the list was built, the move's status: OK, TUNNEL,
     NOT_FINITE or BELOW_BASE, whether the kicked velocity or spin is not finite)."""
-    a0 = fx * k.inv_m[i] + p.gx
-    a1 = fy * k.inv_m[i] + p.gy
-    vx = k.vel[i, 0] + h * a0
-    vy = k.vel[i, 1] + h * a1
+    a0 = _fma(fx, k.inv_m[i], p.gx)
+    a1 = _fma(fy, k.inv_m[i], p.gy)
+    vx = _fma(h, a0, k.vel[i, 0])
+    vy = _fma(h, a1, k.vel[i, 1])
     al = 0.0
     w = 0.0
     if rotation:
         al = ti * k.inv_I[i]
-        w = k.spin[i] + h * al
+        w = _fma(h, al, k.spin[i])
     kick_bad = not (abs(vx) + abs(vy) + abs(w) < np.inf)
     if not drift:
         # the end of a call: only here are acc and ang stored (inside a call they
@@ -225,37 +248,35 @@ def _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation):
     """Sphere i at velocity (vx, vy), spin w and accelerations (a0, a1, al) of step n:
     the first kick and drift of step n + 1 and the predicted velocities at its end.
     Returns (squared move since the list was built, the move's status)."""
-    vx += h * a0
-    vy += h * a1
+    vx = _fma(h, a0, vx)
+    vy = _fma(h, a1, vy)
     k.vel[i, 0] = vx
     k.vel[i, 1] = vy
-    sx = p.dt * vx
-    sy = p.dt * vy
-    x = k.pos[i, 0] + sx
-    y = k.pos[i, 1] + sy
+    x = _fma(p.dt, vx, k.pos[i, 0])
+    y = _fma(p.dt, vy, k.pos[i, 1])
     k.pos[i, 0] = x
     k.pos[i, 1] = y
     if use_vel:
-        # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2
-        vp[i, 0] = vx + h * (2.0 * a0 - k.accp[i, 0])
-        vp[i, 1] = vy + h * (2.0 * a1 - k.accp[i, 1])
+        # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2 (2 a_n is exact)
+        vp[i, 0] = _fma(h, 2.0 * a0 - k.accp[i, 0], vx)
+        vp[i, 1] = _fma(h, 2.0 * a1 - k.accp[i, 1], vy)
         k.accp[i, 0] = a0
         k.accp[i, 1] = a1
     if rotation:
-        w += h * al
+        w = _fma(h, al, w)
         k.spin[i] = w
         if use_vel:
-            wp[i] = w + h * (2.0 * al - k.angp[i])
+            wp[i] = _fma(h, 2.0 * al - k.angp[i], w)
             k.angp[i] = al
     ddx = x - k.ref[i, 0]
     ddy = y - k.ref[i, 1]
     why = OK
     lim = p.max_overlap * k.radii[i]
-    if not (sx * sx + sy * sy <= lim * lim):  # also NaN
-        why = TUNNEL if np.isfinite(sx) and np.isfinite(sy) else NOT_FINITE
+    if not (_fma(vx, vx, vy * vy) * (p.dt * p.dt) <= lim * lim):  # the move; also NaN
+        why = TUNNEL if np.isfinite(vx) and np.isfinite(vy) else NOT_FINITE
     elif y < p.y_floor:
         why = BELOW_BASE
-    return ddx * ddx + ddy * ddy, why
+    return _fma(ddx, ddx, ddy * ddy), why
 
 
 @numba.njit(inline="always")
