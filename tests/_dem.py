@@ -1,16 +1,20 @@
-"""Helpers shared by the DEM tests: independent (brute-force) counts of contacts."""
+"""Helpers shared by the DEM tests: independent (brute-force, O(N^2)) contact counts."""
 
 import numpy as np
 
 
+def brute_close(pos, radii, n, length, skin=0.0):
+    """(n, N): mobile sphere i and sphere j closer than R_i + R_j + skin (minimum image,
+    O(N^2); the diagonal is True)."""
+    d = pos[None, :, :] - pos[:n, None, :]
+    d[..., 0] -= length * np.round(d[..., 0] / length)
+    return np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
+
+
 def touching_pairs(scene, state):
-    """The touching pairs (i, j), i mobile, i < j, base spheres included (rows n and up),
-    by brute force over all pairs with the minimum image in x: an independent count of
-    the contacts."""
+    """The touching pairs (i, j), i mobile, j > i, base spheres included (rows n and up):
+    an independent count of the contacts."""
     pos = np.vstack([state.positions, scene.base_positions])
     r = np.concatenate([scene.radii, scene.base_radii])
-    d = pos[:, None, :] - pos[None, :, :]
-    d[..., 0] -= scene.length * np.round(d[..., 0] / scene.length)
-    touch = np.hypot(d[..., 0], d[..., 1]) < r[:, None] + r[None, :]
-    i, j = np.nonzero(np.triu(touch, 1))
-    return {(a, b) for a, b in zip(i, j) if a < scene.n}
+    close = brute_close(pos, r, scene.n, scene.length)
+    return {(i, j) for i, j in zip(*np.nonzero(close)) if j > i}

@@ -17,7 +17,7 @@ from collide.dem.neighbours import build_list, min_length
 from collide.dem.simulate import Arrays, kinetic_energy
 from collide.materials import material
 
-from _dem import touching_pairs
+from _dem import brute_close, touching_pairs
 
 
 @pytest.fixture(scope="module")
@@ -29,14 +29,6 @@ def flowing():
     dt = suggest_timestep(s)
     st = advance(s, initial_state(s), 100000, dt)
     return s.replace(positions=st.positions, velocities=st.velocities, spins=st.spins), dt
-
-
-def brute_close(pos, radii, n, length, skin=0.0):
-    """(n, N): mobile sphere i and sphere j closer than R_i + R_j + skin (minimum image,
-    O(N^2); the diagonal is True)."""
-    d = pos[None, :, :] - pos[:n, None, :]
-    d[..., 0] -= length * np.round(d[..., 0] / length)
-    return np.hypot(d[..., 0], d[..., 1]) < radii[:n, None] + radii[None, :] + skin
 
 
 def brute_pairs(pos, radii, n, length, skin):
