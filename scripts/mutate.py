@@ -165,13 +165,13 @@ EQUIVALENT = {
                "failing sphere or -1): a strip without a move failure then copies -1 into "
                "mbad, so mbad < 0 still lets the next strip in; the first failing strip wins "
                "either way",
+    "m502712": "unreachable: _pair's overflow branch needs pair() to return a non-finite or "
+               "non-positive kappa or m_eff, and pair() raises for those itself "
+               "(check.result; an ArithmeticError becomes NaN first)",
     # session 7
     "mbbd1d5": "_outcome's OK branch returns bad_i = 1 instead of -1: with status OK no "
                "caller reads bad_i (simulate.advance and initial_state name spheres only "
                "when status != OK; the capacity probe ignores it)",
-    "m502712": "unreachable: _pair's overflow branch needs pair() to return a non-finite or "
-               "non-positive kappa or m_eff, and pair() raises for those itself "
-               "(check.result; an ArithmeticError becomes NaN first)",
 }
 
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}

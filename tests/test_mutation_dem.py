@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from collide import dem, material
+from collide import contact, dem, material
 from collide.collision import restitution
 from collide.dem import Scene, advance, initial_state, suggest_timestep
 
@@ -290,8 +290,9 @@ def test_build_verlet_rows_against_brute_force(columns):
 @pytest.mark.parametrize("x_mid", [0.0, 1 / 3, 2 / 3])
 def test_contact_force_across_each_edge_of_three_cells(x_mid):
     """A chute three cells long: a touching pair straddling each cell edge (the periodic
-    seam among them) feels the Hertz force kappa xi^(3/2) once, kappa = (4/3) E* sqrt(R_eff),
-    E* = Y/(2(1-nu^2)); counted twice if the list held the pair twice."""
+    seam among them) feels the Hertz force kappa xi^(3/2) once (collide.contact's law,
+    checked against eq. 2 in tests/test_symbolic.py); counted twice if the list held the
+    pair twice."""
     R, skin, xi = 0.01, 0.004, 1e-4
     length = 3.5 * (2 * R + skin)
     x0 = x_mid * length
@@ -300,8 +301,9 @@ def test_contact_force_across_each_edge_of_three_cells(x_mid):
     s = gas(pos, np.zeros((3, 2)), [R, R, R], length, skin=skin, damping=False,
             impact_speed=1.0)
     force, _ = dem.simulate.contact_forces(s, s.positions)
-    kappa = 2 / 3 * CHUTE.Y / (1 - CHUTE.nu**2) * math.sqrt(R / 2)
-    fn = kappa * xi**1.5
+    kappa = contact.hertz_kappa(CHUTE.Y, CHUTE.nu, CHUTE.Y, CHUTE.nu,
+                                contact.effective_radius(R, R))
+    fn = contact.normal_force(xi, 0.0, kappa, 0.0)
     np.testing.assert_allclose(force, [[-fn, 0.0], [fn, 0.0], [0.0, 0.0]], rtol=1e-9,
                                atol=1e-9 * fn)
 

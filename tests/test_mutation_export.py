@@ -99,20 +99,18 @@ def test_deck_without_gravity_has_no_gravity_fix(tmp_path):
 def test_timestep_fallback_without_the_dem_is_tau_c_over_50(monkeypatch):
     """Where collide.dem cannot be imported (simulated here), timestep_for falls back to
     tau_c/50 of two of the smallest mobile spheres at the impact speed, tau_c the elastic
-    Hertz duration (2 x_max / g) (2/5) B(2/5, 1/2), x_max = (5 m_eff g^2 / (4 kappa))^(2/5)
-    (energy conservation); a given dt is used as it is."""
+    Hertz duration (collide.contact's laws, checked against the paper in
+    tests/test_symbolic.py); a given dt is used as it is."""
     import sys
 
-    import mpmath
-
+    from collide import contact
     from collide.export import timestep_for
 
     scene = chute_scene(**KW)
     monkeypatch.setitem(sys.modules, "collide.dem.simulate", None)  # the import now fails
     mat, r, g = scene.material, float(scene.radii.min()), scene.impact_speed
-    kappa = 2 / 3 * mat.Y / (1 - mat.nu**2) * math.sqrt(r / 2)  # E* = Y/(2(1-nu^2))
-    m_eff = 0.5 * 4 / 3 * math.pi * mat.rho * r**3
-    x_max = (5 * m_eff * g**2 / (4 * kappa)) ** 0.4
-    tau_c = 2 * x_max / g * float(0.4 * mpmath.beta(0.4, 0.5))
+    kappa = contact.hertz_kappa(mat.Y, mat.nu, mat.Y, mat.nu, contact.effective_radius(r, r))
+    m = contact.sphere_mass(mat.rho, r)
+    tau_c = contact.elastic_duration(contact.effective_mass(m, m), kappa, g)
     assert timestep_for(scene) == pytest.approx(tau_c / 50, rel=1e-12, abs=0)
     assert timestep_for(scene, dt=1e-6) == 1e-6

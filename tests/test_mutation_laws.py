@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import collide
-from collide import collision
+from collide import collision, contact
 from collide.errors import InputError
 from collide.reference import reference
 
@@ -253,24 +253,24 @@ def test_fast_jax_derivative_inside_the_small_b_series(end):
 @pytest.mark.parametrize("end", ["force", "geometric"])
 def test_traced_b_of_zero_is_valid(end):
     """b = 0 (no damping) is a valid input also under jax.jit: e = 1 exactly (elastic), and
-    the duration is the elastic one (2 x_max / g) int_0^1 du / sqrt(1 - u^(5/2)) with
-    x_max = 1 in units of xi_0, g = 1, the integral in closed form (2/5) B(2/5, 1/2); a
-    traced b < 0 is refused at run time."""
+    the duration is the elastic one of the mpmath reference; a traced b < 0 is refused at
+    run time."""
     import jax
 
-    integral = float(0.4 * mpmath.beta(0.4, 0.5))
     e = jax.jit(lambda b: collision.restitution(b, end=end))(0.0)
     tau = jax.jit(lambda b: collision.duration(b, end=end))(0.0)
     assert float(e) == pytest.approx(1.0, abs=1e-14)
-    assert float(tau) == pytest.approx(2 * integral, rel=1e-12, abs=0)
+    want = float(reference(0.0, geometric=end == "geometric").duration(end))
+    assert float(tau) == pytest.approx(want, rel=1e-12, abs=0)
     with pytest.raises(Exception, match="b is invalid"):
         jax.block_until_ready(jax.jit(lambda b: collision.restitution(b, end=end))(-0.1))
 
 
 def test_trajectory_of_an_elastic_impact():
     """collision(0, trajectory=True): tau ascends from 0 (contact: x = 0, v = 1) to the
-    reference duration, the return at v = -1, and the energy v^2/2 + x^(5/2)/2 of eq. (6)
-    (x'' = -(5/4) x^(3/2)) stays 1/2 at every point. (One case: each end compiles its own
+    reference duration, the return at v = -1, and the energy v^2/2 + U(x) of eq. (6) stays
+    1/2 at every point (U: the Hertz energy of the dimensionless force, whose stiffness
+    F(1, 0, 0) = 5/4 comes from collide.contact). (One case: each end compiles its own
     solver, ~5 s; tests/test_collision.py::test_trajectory has b = 0.5.)"""
     res = collision.collision(0.0, end="geometric", trajectory=True, n_points=41)
     tau, x, v = res.trajectory
@@ -279,18 +279,20 @@ def test_trajectory_of_an_elastic_impact():
     assert np.all(np.diff(tau) > 0)
     assert tau[-1] == pytest.approx(float(reference(0.0).duration_geometric), rel=1e-10)
     assert v[-1] == pytest.approx(-1.0, abs=1e-11) and abs(x[-1]) < 1e-12
-    np.testing.assert_allclose(0.5 * v**2 + 0.5 * np.abs(x) ** 2.5, 0.5, rtol=0, atol=1e-11)
+    stiffness = contact.dimensionless_force(1.0, 0.0, 0.0)
+    energy = 0.5 * v**2 + contact.hertz_energy(np.abs(x), stiffness)
+    np.testing.assert_allclose(energy, 0.5, rtol=0, atol=1e-11)
     assert x.max() == pytest.approx(1.0, abs=2e-3)  # the grid's point nearest x_max = 1
 
 
 def test_damping_si_hand_worked_and_overflow_named():
-    """b = (3/2)(5/4)^(3/5) A (kappa/m_eff)^(2/5) g^(1/5) (eq. 6) from plain SI numbers, for
-    a scalar and an array of speeds; a radius whose mass leaves float64 is named with the
-    speed in an InputError (b would be NaN)."""
+    """b of eq. (6) from plain SI numbers (against collide.contact's damping_b of the
+    hand-worked kappa and m_eff), for a scalar and an array of speeds; a radius whose mass
+    leaves float64 is named with the speed in an InputError (b would be NaN)."""
     A, g = 2e-6, np.array([0.3, 2.0])
     kappa = hertz_kappa(STEEL, R_STEEL, GLASS, R_GLASS)
     _, _, m_eff = masses(STEEL, R_STEEL, GLASS, R_GLASS)
-    want = 1.5 * 1.25**0.6 * A * (kappa / m_eff) ** 0.4 * g**0.2
+    want = contact.damping_b(A, kappa, m_eff, g)
     kw = dict(Y=STEEL.Y, nu=STEEL.nu, rho=STEEL.rho, A=A, radius_1=R_STEEL, radius_2=R_GLASS,
               Y_2=GLASS.Y, nu_2=GLASS.nu, rho_2=GLASS.rho)
     assert collision.damping_si(float(g[0]), **kw) == pytest.approx(want[0], rel=1e-13, abs=0)
