@@ -390,3 +390,32 @@ def test_non_finite_accelerations_are_refused(flowing, field):
     a[17] = np.inf if a.ndim == 1 else [0.0, np.nan]
     with pytest.raises(InputError, match=f"state.{field} is not finite for sphere 17"):
         advance(s, dataclasses.replace(st, **{field: a}), 5, dt)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("sep", [0.0, 0.5, 1.4])
+def test_overlapping_positions_are_refused_naming_the_pair(flowing, sep, threads):
+    """Two spheres placed ``sep`` radii apart (0: the same centre) overlap by 2 - sep of
+    the smaller radius: the scene's first state is refused with an InputError naming the
+    pair, and a run from a state with that pair stops with an "overlap" SimulationError.
+    The same centre had raised a bare ZeroDivisionError from the kernel's 1/|r_j - r_i|
+    (numba's Python error model); the kernel now divides as NumPy does and its overlap
+    check, made before the force is used, names the pair."""
+    from collide.errors import InputError
+
+    s, dt = flowing
+    r = s.radii[40]
+    pos = s.positions.copy()
+    pos[40] = pos[70] = [0.5 * s.length, 3.0]  # above the flow: no other partner
+    pos[70, 0] += sep * r
+    radii = s.radii.copy()
+    radii[70] = r
+    bad = s.replace(positions=pos, radii=radii)
+    with pytest.raises(InputError, match=rf"spheres (40 and 70|70 and 40) overlap by "
+                                         rf"{2 - sep:.3g} of the smaller radius"):
+        initial_state(bad)
+    st = initial_state(s)
+    st = dataclasses.replace(st, positions=pos)
+    with pytest.raises(SimulationError, match="overlap") as err:
+        advance(s.replace(radii=radii), st, 3, dt, threads=threads)
+    assert "nan" not in str(err.value).lower()

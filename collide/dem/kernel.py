@@ -166,7 +166,11 @@ class Kernel(NamedTuple):
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
 #: fused multiply-adds (+8 %). No reassociation; NaN and infinities keep their meaning,
 #: so the failure checks still work. Results differ from strict IEEE evaluation at the
-#: level of rounding only.
+#: level of rounding only. The compiled functions also take NumPy's error model: a
+#: division by zero gives inf or NaN instead of a ZeroDivisionError check at every
+#: division (a pair at the same centre raised one; now the overlap check names it).
+#: With the unsigned indices of :data:`_row`: 1.045x a step at N = 1000 (one-process A/B,
+#: 200 rounds; docs/measured/issue11/s8/), the same results bit for bit.
 _FASTMATH = {"afn", "arcp", "contract"}
 
 
@@ -187,6 +191,11 @@ def _fma(typingctx, a, b, c):
         return builder.fma(*args)
 
     return sig, codegen
+
+
+#: List entries and rows are read as unsigned, so that indexing with them skips numba's
+#: wraparound of negative indices (3-6 instructions an access in phases 1 and 2).
+_row = np.uint32
 
 
 @numba.njit(inline="always", cache=True)
@@ -291,7 +300,7 @@ def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
     return (d2 if d2 > d2max else d2max), mbad, mwhy, kbad
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
     (the first step of a call). Returns (largest squared move since the build, a
@@ -307,7 +316,7 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     return d2max, bad, why
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _entries(k, p, nbr, row_of, cl):
     """Per list entry, at each build: the Hertz prefactor kappa (eq. 2) of the pair
     (computed here instead of at each contact and step: +10 % at N = 1000) and its
@@ -346,8 +355,8 @@ def _touching(k, p, nbr, row_of, lo, hi, cl):
     length = p.length
     c = lo
     for m in range(lo, hi):
-        i = row_of[m]
-        j = nbr[m]
+        i = _row(row_of[m])
+        j = _row(nbr[m])
         dx, dy, rs = _gap(pos, radii, i, j, length)
         cl[c] = m
         c += dx * dx + dy * dy < rs * rs
@@ -374,9 +383,9 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
     bad_j = -1
     dvx = dvy = ai = aj = ti = tj = 0.0
     for c in range(c0, c1):
-        m = cl[c]
-        i = row_of[m]
-        j = nbr[m]
+        m = _row(cl[c])
+        i = _row(row_of[m])
+        j = _row(nbr[m])
         dx, dy, rs = _gap(pos, radii, i, j, length)
         ri = radii[i]
         rj = radii[j]
@@ -459,7 +468,7 @@ def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
     return d2max, mbad, mwhy, kbad
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _rebuild(k, p, nbr, vp, wp):
     """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
     ``wp``) by cell, and build the half list.
@@ -490,7 +499,7 @@ def _rebuild(k, p, nbr, vp, wp):
     return nbr
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _copy_velocities(k, vp, wp, n, rotation):
     for i in range(n):
         vp[i, 0] = k.vel[i, 0]
@@ -532,7 +541,7 @@ def _scratch(N, T, size):
             np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
 
 
-@numba.njit(fastmath=_FASTMATH, cache=True)
+@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     """The serial stepping loop (see :func:`make_advance`): the three phases a step."""
     numba.literally(friction)
@@ -576,7 +585,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
 # --- threads ---------------------------------------------------------------------------
 # the parallel region calls these as opaque functions (bodies inlined into prange gave
 # wrong forces with numba 0.68); each works on one strip
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
 def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
                   rotation, damping):
     """Phases 1 and 2 of the list entries lo..hi-1 (a strip's rows)."""
@@ -592,7 +601,7 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
                   damping)
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
 def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel, rotation):
     """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
     to its rows ``rows[recv[t]:recv[t + 1]]`` moved into ``forces[t]`` in strip order,
@@ -719,13 +728,13 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     # (compiled closures with the flags as constants: called from Python with plain bools,
     # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
-        @numba.njit(cache=True, fastmath=_FASTMATH)
+        @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
         def advance_serial(k, p, nbr, built, nsteps):
             return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
 
         return advance_serial
 
-    @numba.njit(cache=True, fastmath=_FASTMATH, parallel=True)
+    @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
         return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
                                  threads)
