@@ -172,6 +172,10 @@ EQUIVALENT = {
     "mbbd1d5": "_outcome's OK branch returns bad_i = 1 instead of -1: with status OK no "
                "caller reads bad_i (simulate.advance and initial_state name spheres only "
                "when status != OK; the capacity probe ignores it)",
+    # session 8
+    "m2cb8b8": "mbbd1d5 renamed (session 8's kernel comments moved it from line 524 to 533): "
+               "_outcome's OK branch returns bad_i = 1 instead of -1; with status OK no "
+               "caller reads bad_i",
 }
 
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}
