@@ -187,8 +187,9 @@ def kernel_bytes(scene, state, threads) -> int:
     k, nbr, _ = _kernel(scene, Arrays.of(scene), state)
     N = scene.n + scene.n_base
     # scratch: predicted velocities and spins (3 floats), one force accumulator per
-    # thread (3 floats); per list entry kappa (8 bytes), its row and the touching list (4 + 4)
-    return sum(a.nbytes for a in k) + nbr.nbytes + 3 * N * 8 * (1 + threads) + 16 * nbr.size
+    # thread (3 floats); per list entry kappa and the periodic shift (8 + 8 bytes), its row
+    # and the touching list (4 + 4)
+    return sum(a.nbytes for a in k) + nbr.nbytes + 3 * N * 8 * (1 + threads) + 24 * nbr.size
 
 
 def time_collide(scene, st, dt, steps, threads):

@@ -318,32 +318,43 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
 
 @numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
 def _entries(k, p, nbr, row_of, cl):
-    """Per list entry, at each build: the Hertz prefactor kappa (eq. 2) of the pair
-    (computed here instead of at each contact and step: +10 % at N = 1000) and its
-    row; ``cl``, room for the touching entries. ``row_of`` and ``cl`` are grown with
-    the list. Returns (kap, row_of, cl)."""
+    """Per list entry, at each build or call: ``kap[m, 0]``, the Hertz prefactor kappa
+    (eq. 2) of the pair (computed here instead of at each contact and step: +10 % at
+    N = 1000), ``kap[m, 1]``, the periodic shift of x_j - x_i to the pair's minimum image
+    (0 or -+length), and its row; ``cl``, room for the touching entries. ``row_of`` and
+    ``cl`` are grown with the list. Returns (kap, row_of, cl).
+
+    The shift holds until the next build: positions are wrapped only at builds, both
+    spheres move less than skin/2 in between, and a period of at least
+    :func:`~collide.dem.neighbours.min_length` leaves a listed pair's minimum image
+    unique while it can touch (the per-step :func:`periodic_dx` it replaces gave the same
+    bits: 1.05x at N = 1000)."""
     if row_of.size < nbr.size:
         row_of = np.empty(nbr.size, dtype=row_of.dtype)
         cl = np.empty(nbr.size, dtype=cl.dtype)
-    kap = np.empty(nbr.size)
+    kap = np.empty((nbr.size, 2))
     for i in range(p.n):
         ri = k.radii[i]
         for m in range(k.start[i], k.start[i + 1]):
-            kap[m] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[nbr[m]]))
+            j = nbr[m]
+            kap[m, 0] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[j]))
+            dx = k.pos[j, 0] - k.pos[i, 0]
+            kap[m, 1] = periodic_dx(dx, p.length) - dx
             row_of[m] = i
     return kap, row_of, cl
 
 
 @numba.njit(inline="always")
-def _gap(pos, radii, i, j, length):
-    """The pair (i, j): the minimum-image displacement r_j - r_i (dx, dy) and R_i + R_j
-    (the compression of eq. 1 is R_i + R_j - |r_j - r_i|)."""
-    return (periodic_dx(pos[j, 0] - pos[i, 0], length), pos[j, 1] - pos[i, 1],
+def _gap(pos, radii, i, j, shift):
+    """The pair (i, j) with its periodic shift (:func:`_entries`): the minimum-image
+    displacement r_j - r_i (dx, dy) and R_i + R_j (the compression of eq. 1 is
+    R_i + R_j - |r_j - r_i|)."""
+    return ((pos[j, 0] - pos[i, 0]) + shift, pos[j, 1] - pos[i, 1],
             radii[i] + radii[j])
 
 
 @numba.njit(inline="always")
-def _touching(k, p, nbr, row_of, lo, hi, cl):
+def _touching(k, p, nbr, row_of, kap, lo, hi, cl):
     """Phase 1 of a step: the list entries lo..hi-1 whose pairs touch, compacted into
     ``cl[lo:c]`` in list order without a branch. Returns c.
 
@@ -352,12 +363,11 @@ def _touching(k, p, nbr, row_of, lo, hi, cl):
     leaves the force loop only pairs in contact."""
     pos = k.pos
     radii = k.radii
-    length = p.length
     c = lo
     for m in range(lo, hi):
         i = _row(row_of[m])
         j = _row(nbr[m])
-        dx, dy, rs = _gap(pos, radii, i, j, length)
+        dx, dy, rs = _gap(pos, radii, i, j, kap[m, 1])
         cl[c] = m
         c += dx * dx + dy * dy < rs * rs
     return c
@@ -376,7 +386,6 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
     n = p.n
     pos = k.pos
     radii = k.radii
-    length = p.length
     status = OK
     worst = 0.0
     bad_i = -1
@@ -386,7 +395,7 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
         m = _row(cl[c])
         i = _row(row_of[m])
         j = _row(nbr[m])
-        dx, dy, rs = _gap(pos, radii, i, j, length)
+        dx, dy, rs = _gap(pos, radii, i, j, kap[m, 1])
         ri = radii[i]
         rj = radii[j]
         r = np.sqrt(dx * dx + dy * dy)
@@ -400,7 +409,7 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
                 status = OVERLAP
                 bad_i = i
                 bad_j = j
-        kappa = kap[m]
+        kappa = kap[m, 0]
         if use_vel:
             dvx = vp[i, 0] - vp[j, 0]
             dvy = vp[i, 1] - vp[j, 1]
@@ -567,7 +576,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
             kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
         if step == 0 and use_vel:  # the forces of the given state
             _copy_velocities(k, vp, wp, n, rotation)
-        c = _touching(k, p, nbr, row_of, 0, k.start[n], cl)
+        c = _touching(k, p, nbr, row_of, kap, 0, k.start[n], cl)
         st, bi, bj, wv = _pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0],
                                 friction, rotation, damping)
         d2max, mbad, mwhy, kbad = _finish_rows(k, p, 0, n, forces[0], vp, wp, h,
@@ -596,7 +605,7 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
     # on views of the strip's entries, so that the loops start at a constant 0 (with a
     # start only known at run time the two loops are 15-20 % slower)
     nbr_s, row_s, cl_s, kap_s = nbr[lo:hi], row_of[lo:hi], cl[lo:hi], kap[lo:hi]
-    c = _touching(k, p, nbr_s, row_s, 0, hi - lo, cl_s)
+    c = _touching(k, p, nbr_s, row_s, kap_s, 0, hi - lo, cl_s)
     return _pairs(k, p, nbr_s, row_s, cl_s, 0, c, kap_s, vp, wp, out, friction, rotation,
                   damping)
 
