@@ -166,12 +166,15 @@ class Kernel(NamedTuple):
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
 #: fused multiply-adds (+8 %). No reassociation; NaN and infinities keep their meaning,
 #: so the failure checks still work. Results differ from strict IEEE evaluation at the
-#: level of rounding only. The compiled functions also take NumPy's error model: a
-#: division by zero gives inf or NaN instead of a ZeroDivisionError check at every
-#: division (a pair at the same centre raised one; now the overlap check names it).
-#: With the unsigned indices of :data:`_row`: 1.045x a step at N = 1000 (one-process A/B,
-#: 200 rounds; docs/measured/issue11/s8/), the same results bit for bit.
+#: level of rounding only.
 _FASTMATH = {"afn", "arcp", "contract"}
+
+#: The options of every compiled function of the step. NumPy's error model: a division by
+#: zero gives inf or NaN instead of a ZeroDivisionError check at every division (a pair at
+#: the same centre raised one; now the overlap check names it). With the unsigned indices
+#: of :data:`_row`: 1.045x a step at N = 1000 (one-process A/B, 200 rounds;
+#: docs/measured/issue11/s8/), the same results bit for bit.
+_JIT = dict(fastmath=_FASTMATH, error_model="numpy", cache=True)
 
 
 @intrinsic
@@ -300,7 +303,7 @@ def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
     return (d2 if d2 > d2max else d2max), mbad, mwhy, kbad
 
 
-@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
+@numba.njit(**_JIT)
 def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
     (the first step of a call). Returns (largest squared move since the build, a
@@ -316,7 +319,7 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     return d2max, bad, why
 
 
-@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
+@numba.njit(**_JIT)
 def _entries(k, p, nbr, row_of, cl):
     """Per list entry, at each build or call: ``kap[m, 0]``, the Hertz prefactor kappa
     (eq. 2) of the pair (computed here instead of at each contact and step: +10 % at
@@ -477,7 +480,7 @@ def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
     return d2max, mbad, mwhy, kbad
 
 
-@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
+@numba.njit(**_JIT)
 def _rebuild(k, p, nbr, vp, wp):
     """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
     ``wp``) by cell, and build the half list.
@@ -508,7 +511,7 @@ def _rebuild(k, p, nbr, vp, wp):
     return nbr
 
 
-@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
+@numba.njit(**_JIT)
 def _copy_velocities(k, vp, wp, n, rotation):
     for i in range(n):
         vp[i, 0] = k.vel[i, 0]
@@ -550,7 +553,7 @@ def _scratch(N, T, size):
             np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
 
 
-@numba.njit(fastmath=_FASTMATH, error_model="numpy", cache=True)
+@numba.njit(**_JIT)
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     """The serial stepping loop (see :func:`make_advance`): the three phases a step."""
     numba.literally(friction)
@@ -594,7 +597,7 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
 # --- threads ---------------------------------------------------------------------------
 # the parallel region calls these as opaque functions (bodies inlined into prange gave
 # wrong forces with numba 0.68); each works on one strip
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(**_JIT)
 def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
                   rotation, damping):
     """Phases 1 and 2 of the list entries lo..hi-1 (a strip's rows)."""
@@ -610,7 +613,7 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
                   damping)
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+@numba.njit(**_JIT)
 def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel, rotation):
     """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
     to its rows ``rows[recv[t]:recv[t + 1]]`` moved into ``forces[t]`` in strip order,
@@ -737,13 +740,13 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     # (compiled closures with the flags as constants: called from Python with plain bools,
     # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
-        @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+        @numba.njit(**_JIT)
         def advance_serial(k, p, nbr, built, nsteps):
             return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
 
         return advance_serial
 
-    @numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", parallel=True)
+    @numba.njit(**_JIT, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
         return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
                                  threads)

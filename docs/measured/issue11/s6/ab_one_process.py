@@ -9,7 +9,9 @@ Both ``collide`` packages are copied to a scratch folder as ``cbase`` and ``cmai
 package uses relative imports only) and step the same state of the tiled settled chute
 (N = 1000 COPIES), alternating every round, so that this VM's drifts (2x within minutes
 on 2026-12-21) hit both alike. Prints the medians and the median of the rounds'
-ratios main/base with its quartiles.
+ratios main/base with its quartiles, then whether the two kernels' last rounds left the
+same bits in every array of the kernel's record (session 8: the arrays that differ, with
+the largest difference, else "the same bits").
 """
 import importlib
 import shutil
@@ -44,14 +46,21 @@ for name in ("cbase", "cmain"):
     k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
     fns[name][1](k, fns[name][2], nbr, built, 2)  # compile
 rates = {n: [] for n in fns}
+last = {}
 for r in range(rounds):
     for name in (("cbase", "cmain") if r % 2 == 0 else ("cmain", "cbase")):
         S, f, prm = fns[name]
         k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
         t0 = time.perf_counter()
-        f(k, prm, nbr, built, steps)
+        out = f(k, prm, nbr, built, steps)
         rates[name].append(s.n * steps / (time.perf_counter() - t0))
+        last[name] = (out[:3], k)
 b, m = np.array(rates["cbase"]), np.array(rates["cmain"])
 print(f"N={s.n} T={T} steps={steps}: base {np.median(b):.3g} main {np.median(m):.3g}  "
       f"median ratio main/base {np.median(m / b):.3f} (q25 {np.quantile(m / b, .25):.3f} "
       f"q75 {np.quantile(m / b, .75):.3f})")
+(ob, kb), (om, km) = last["cbase"], last["cmain"]
+diff = [f"{f} (max {np.abs(getattr(kb, f) - getattr(km, f)).max():.3g})" for f in kb._fields
+        if not np.array_equal(getattr(kb, f), getattr(km, f))]
+print(f"outcome (status, steps, builds) base {ob} main {om}; arrays: "
+      + (", ".join(diff) + " differ" if diff else f"the same bits in all {len(kb._fields)}"))
