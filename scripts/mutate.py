@@ -176,12 +176,12 @@ EQUIVALENT = {
     "m2cb8b8": "mbbd1d5 renamed (session 8's kernel comments moved it from line 524 to 533): "
                "_outcome's OK branch returns bad_i = 1 instead of -1; with status OK no "
                "caller reads bad_i",
-    "m7cad0e": "the kick check without abs(vy): a non-finite y force needs a non-finite "
+    "m888574": "(m7cad0e before the _JIT edit moved it) the kick check without abs(vy): a non-finite y force needs a non-finite "
                "normal force fn, which makes the x force -fn nx + ... infinite or NaN too "
                "(fn * 0 is NaN for fn = inf), so vx is caught; a non-finite vy before the "
                "kick was refused by the previous step's move check or the state's "
                "validation",
-    "m464da0": "the onset test comp < (1 + 1e-6) xd dt -> <=: differs only when the "
+    "mcc732b": "(m464da0 before the _JIT edit moved it) the onset test comp < (1 + 1e-6) xd dt -> <=: differs only when the "
                "compression equals that bound to the last bit, a set of measure zero that "
                "no step of a run reaches (the 1e-6 margin only absorbs the rounding of an "
                "onset at phi = 1)",
