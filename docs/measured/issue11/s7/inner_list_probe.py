@@ -6,6 +6,7 @@ sys.path.insert(0, "benchmarks")
 from dem_throughput import settled_base, tiled
 from collide.dem import advance, initial_state
 from collide.dem import kernel as K, simulate as S
+from collide.dem.space import periodic_dx_array
 base, dt = settled_base(0.5)
 s = base
 st = advance(s, initial_state(s), 10, dt)
@@ -17,9 +18,9 @@ steps = 20000
 out = fn(k, prm, nbr, True, steps); nbr=out[3]
 print("skin", prm.skin, "Rmean", k.radii[:prm.n].mean(), "builds", out[2], "steps/build", steps/out[2])
 n = prm.n
-vmax = np.abs(k.vel).max(); print("vmax*dt/skin", np.sqrt((k.vel**2).sum(1)).max()*dt/prm.skin)
+print("vmax*dt/skin", np.sqrt((k.vel**2).sum(1)).max()*dt/prm.skin)
 rows = np.repeat(np.arange(n), np.diff(k.start[:n+1])); js = nbr[:k.start[n]]
-dx = k.pos[js,0]-k.pos[rows,0]; dx -= prm.length*np.round(dx/prm.length)
+dx = periodic_dx_array(k.pos[js,0]-k.pos[rows,0], prm.length)
 dy = k.pos[js,1]-k.pos[rows,1]
 gap = np.hypot(dx,dy) - (k.radii[rows]+k.radii[js])
 print("entries/sphere", len(js)/n, "touching/sphere", (gap<0).sum()/n)

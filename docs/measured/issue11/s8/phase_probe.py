@@ -42,10 +42,7 @@ jit = numba.njit(fastmath=K._FASTMATH, error_model="numpy")
 def setup(k, p, nbr):
     vp, wp, forces, row_of, cl = K._scratch(k.pos.shape[0], 1, nbr.size)
     kap, row_of, cl = K._entries(k, p, nbr, row_of, cl)
-    for i in range(p.n):
-        vp[i, 0] = k.vel[i, 0]
-        vp[i, 1] = k.vel[i, 1]
-        wp[i] = k.spin[i]
+    K._copy_velocities(k, vp, wp, p.n, True)
     return vp, wp, forces, row_of, cl, kap
 
 
