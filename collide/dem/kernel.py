@@ -156,11 +156,17 @@ class Kernel(NamedTuple):
     start: np.ndarray
 
 
-# Compile time: the hot path (the three phases, a sphere's kick and drift) is inlined
-# by numba into the stepping loop; the parts run once per call or build (rebuild,
-# drift, the per-entry arrays) are separate njit functions: numba's IR inlining copies a
-# callee's IR at every call site (it took half of an 8.6 s cold compile). The loops
-# take their flags as literals (numba.literally), so unused terms are removed.
+# Compile time. numba's IR inlining (inline="always") copies a callee's IR into every
+# call site and types it there; LLVM's inliner, which runs when a function is linked with
+# the compiled code of its callees, does not. So the three phases and the parts run once
+# per call or build (drift, rebuild, the per-entry arrays) are separate njit functions
+# without a CPython wrapper (:data:`_INNER`: only compiled code calls them), the small
+# helpers inside them are inlined by numba, and the serial stepping loop is inlined by
+# numba into the closure of :func:`make_advance`, whose flags are constants there. LLVM
+# then inlines every callee into that one function and removes the unused terms. Against
+# the phases inlined by numba and the flags passed as literals (numba.literally): 0.75x
+# the cold compile of the default scene's first step, and the same results bit for bit
+# (docs/measured/issue11/s9/).
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
@@ -175,6 +181,7 @@ _FASTMATH = {"afn", "arcp", "contract"}
 #: of :data:`_row`: 1.045x a step at N = 1000 (one-process A/B, 200 rounds;
 #: docs/measured/issue11/s8/), the same results bit for bit.
 _JIT = dict(fastmath=_FASTMATH, error_model="numpy", cache=True)
+_INNER = dict(_JIT, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 @intrinsic
@@ -303,7 +310,7 @@ def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
     return (d2 if d2 > d2max else d2max), mbad, mwhy, kbad
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INNER)
 def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
     (the first step of a call). Returns (largest squared move since the build, a
@@ -319,7 +326,7 @@ def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
     return d2max, bad, why
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INNER)
 def _entries(k, p, nbr, row_of, cl):
     """Per list entry, at each build or call: ``kap[m, 0]``, the Hertz prefactor kappa
     (eq. 2) of the pair (computed here instead of at each contact and step: +10 % at
@@ -356,7 +363,7 @@ def _gap(pos, radii, i, j, shift):
             radii[i] + radii[j])
 
 
-@numba.njit(inline="always")
+@numba.njit(**_INNER)
 def _touching(k, p, nbr, row_of, kap, lo, hi, cl):
     """Phase 1 of a step: the list entries lo..hi-1 whose pairs touch, compacted into
     ``cl[lo:c]`` in list order without a branch. Returns c.
@@ -376,7 +383,7 @@ def _touching(k, p, nbr, row_of, kap, lo, hi, cl):
     return c
 
 
-@numba.njit(inline="always")
+@numba.njit(**_INNER)
 def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, damping):
     """Phase 2: the forces of the touching pairs ``cl[c0:c1]`` (list entries), added
     into ``out`` (N, 3: fx, fy, torque) for row i and its partner j, in list order (a
@@ -456,7 +463,7 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
     return status, bad_i, bad_j, worst
 
 
-@numba.njit(inline="always")
+@numba.njit(**_INNER)
 def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
     """Phase 3: spheres lo..hi-1, their forces complete in ``out`` (N, 3; reset to
     zero here), then :func:`_finish`.
@@ -480,7 +487,7 @@ def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
     return d2max, mbad, mwhy, kbad
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INNER)
 def _rebuild(k, p, nbr, vp, wp):
     """Wrap x, reorder every per-sphere array (and the predicted velocities ``vp``,
     ``wp``) by cell, and build the half list.
@@ -511,7 +518,7 @@ def _rebuild(k, p, nbr, vp, wp):
     return nbr
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INNER)
 def _copy_velocities(k, vp, wp, n, rotation):
     for i in range(n):
         vp[i, 0] = k.vel[i, 0]
@@ -553,12 +560,9 @@ def _scratch(N, T, size):
             np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
 
 
-@numba.njit(**_JIT)
+@numba.njit(inline="always")
 def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     """The serial stepping loop (see :func:`make_advance`): the three phases a step."""
-    numba.literally(friction)
-    numba.literally(rotation)
-    numba.literally(damping)
     use_vel = damping or friction
     n = p.n
     h = 0.5 * p.dt if nsteps > 0 else 0.0
