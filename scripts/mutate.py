@@ -185,6 +185,11 @@ EQUIVALENT = {
                "compression equals that bound to the last bit, a set of measure zero that "
                "no step of a run reaches (the 1e-6 margin only absorbs the rounding of an "
                "onset at phi = 1)",
+    # session 9 (the phases became separate compiled functions: a new draw of kernel mutants)
+    "m0d6fd3": "_fma(h, a0, v) -> _fma(a0, h, v) in _finish's kick: fma rounds a * b + c once, "
+               "and a * b = b * a exactly, so the two are the same bits",
+    "m840ec5": "_drift passes kick_bad = True to _record instead of False: _record then sets "
+               "its kick index, which _drift discards (it returns d2max, bad and why only)",
 }
 
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}

@@ -257,6 +257,27 @@ def test_parallel_kernel_conserves_momentum():
     assert np.abs(st.velocities - vel).max() > 0.1  # they collided
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_move_failing_after_the_first_sweep_names_no_partner(threads):
+    """Two spheres pushed 0.1 of a radius into each other and stepped at 100 times the
+    suggested dt: the call's first drift passes, the first step's repulsion then kicks a
+    sphere beyond max_overlap of its radius in one step, so the move into step 2 fails
+    (found after a sweep, not at the call's start). A move has no partner (a mutant
+    reporting list row 1 as the partner survived the rest of the suite)."""
+    s = chute_scene(n_particles=30, length=1.0, seed=3)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), 10, dt)
+    fields = st.as_dict()
+    fields["positions"] = st.positions.copy()
+    fields["positions"][1] = fields["positions"][0] + [1.9 * s.radii[0], 0.0]
+    bad = State(**fields).without_list()
+    with pytest.raises(SimulationError, match="tunnelling") as info:
+        advance(s, bad, 100, 100 * dt, threads=threads)
+    failure = info.value.failure
+    assert failure["step"] == bad.step + 2 and failure["sphere"] in (0, 1)
+    assert failure["partner"] is None
+
+
 def test_forced_huge_step_stops_with_a_clear_error():
     """Issue 9's example: dt = 1 s forced. The first step moves every sphere metres:
     a SimulationError (not a run with spheres at -1.9e5 m), carrying the last good state
