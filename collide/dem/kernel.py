@@ -164,9 +164,9 @@ class Kernel(NamedTuple):
 # helpers inside them are inlined by numba, and the serial stepping loop is inlined by
 # numba into the closure of :func:`make_advance`, whose flags are constants there. LLVM
 # then inlines every callee into that one function and removes the unused terms. Against
-# the phases inlined by numba and the flags passed as literals (numba.literally): 0.75x
-# the cold compile of the default scene's first step, and the same results bit for bit
-# (docs/measured/issue11/s9/).
+# the phases inlined by numba and the flags passed as literals (numba.literally): 0.82x
+# the cold compile of the default scene's first step (8 rounds), 1.04x the step at
+# N = 1000 (200 rounds), the same results bit for bit (docs/measured/issue11/s9/).
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
