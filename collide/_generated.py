@@ -18,7 +18,7 @@ def sphere_mass(rho, R_i):
     R_i : float or array
         Radius of sphere i [m].
     """
-    return (4/3)*3.141592653589793*R_i**3*rho
+    return (4/3)*3.141592653589793*(R_i*R_i*R_i)*rho
 
 
 def effective_radius(R_i, R_j):
@@ -69,7 +69,7 @@ def hertz_kappa(Y_i, nu_i, Y_j, nu_j, R_eff):
     R_eff : float or array
         Effective radius R_i R_j/(R_i + R_j) [m].
     """
-    return (4/3)*R_eff**(1/2)/((1 - nu_j**2)/Y_j + (1 - nu_i**2)/Y_i)
+    return (4/3)*R_eff**(1/2)/((1 - (nu_j*nu_j))/Y_j + (1 - (nu_i*nu_i))/Y_i)
 
 
 def xi0(m_eff, kappa, g):
@@ -137,7 +137,7 @@ def radius_F(R_i, R_j):
     R_j : float or array
         Radius of sphere j [m].
     """
-    return (R_i**3 + R_j**3)**(2/5)/(R_i*R_j*(R_i + R_j)**(1/5))
+    return ((R_i*R_i*R_i) + (R_j*R_j*R_j))**(2/5)/(R_i*R_j*(R_i + R_j)**(1/5))
 
 
 def normal_force(xi, xi_dot, kappa, A):
@@ -209,7 +209,7 @@ def sphere_inertia(m_i, R_i):
     R_i : float or array
         Radius of sphere i [m].
     """
-    return (2/5)*m_i*R_i**2
+    return (2/5)*m_i*(R_i*R_i)
 
 
 def elastic_duration(m_eff, kappa, g):

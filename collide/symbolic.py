@@ -212,7 +212,15 @@ def similarity_exponent(length: int | sp.Rational, time=0, mass=0) -> sp.Expr:
 # --- code generation --------------------------------------------------------------
 class _Printer(PythonCodePrinter):
     """Plain arithmetic only (``x**(3/2)``), so that one function serves
-    Python floats, NumPy, JAX and numba alike."""
+    Python floats, NumPy, JAX and numba alike.
+
+    Squares and cubes are written as products (``R_i*R_i*R_i``): each product of
+    numbers scaled by powers of two is the unscaled product scaled exactly, so the
+    correctly scaled systems of the paper with alpha = 16 or 1/16 repeat the original's
+    arithmetic bit for bit. ``R_i**3``, evaluated by ``pow`` (NumPy's, the C library's),
+    is not always correctly rounded: for 2 of the chute's 1000 radii the scaled mass
+    missed 4096 m by one unit in the last place, and the scaled run left the original's
+    trajectory at that sphere's first contact (docs/measured/issue11/s9/)."""
 
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.as_base_exp()
@@ -220,6 +228,9 @@ class _Printer(PythonCodePrinter):
             return f"{self.parenthesize(base, 100)}**({exp.p}/{exp.q})"
         if exp == -1:
             return f"1/{self.parenthesize(base, 100)}"
+        if exp in (2, 3):
+            factor = self.parenthesize(base, 100)
+            return "(" + "*".join([factor] * int(exp)) + ")"
         return super()._print_Pow(expr, rational=rational)
 
     def _print_Pi(self, expr):

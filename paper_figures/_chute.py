@@ -6,8 +6,8 @@ periodic in x, a rough base of fixed spheres). Its time step is fixed *before* s
 (tau_c / STEPS_PER_COLLISION at the scene's largest impact speed), so that the
 correctly scaled scenes carry dt * sqrt(alpha): for alpha = 16 and 1/16 every scaled
 number is the original times a power of two, and the scaled runs repeat the original's
-arithmetic exactly (on 2026-12-22 not on this machine: a contact's first step broke it at
-the last bit; see paper_figures/README.md). Naively scaled scenes keep the material, so their collision time
+arithmetic exactly (the generated laws write squares and cubes as products for that:
+R**3 by pow broke it on 2026-12-22; see paper_figures/README.md). Naively scaled scenes keep the material, so their collision time
 scales as alpha^(9/10), not sqrt(alpha); their step is chosen afresh by the same rule.
 
 Runs live in ``<out>/chute_runs/<size>/<case>/`` (the DEM's results folders): a rerun

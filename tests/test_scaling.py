@@ -6,6 +6,7 @@ import pytest
 
 import collide
 from collide import System, find_analogue, material, naive_scale, scale
+from collide import contact
 from collide.scaling import PAPER_TABLE1, scale_factor, table1
 
 def test_table1_reproduced_exactly():
@@ -179,3 +180,29 @@ def test_collide_design_cli(tmp_path, capsys):
     assert rc == 0 and "A = unknown" in out and "nylon" in out
     rc = main(["design", "--material", "steel", "--alpha", "-1"])
     assert rc == 2 and "alpha = -1.0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("alpha", [1 / 16, 1 / 4, 4.0, 16.0])
+def test_generated_laws_scale_exactly_by_powers_of_four(alpha):
+    """Scaled by alpha = 4^k, every input of the correct scaling is the original's times a
+    power of two, and so is each law's value: masses and moments of inertia, the effective
+    radius and mass, kappa. Evaluated in floating point they must be the scaled values bit
+    for bit, or the scaled DEM run leaves the original's trajectory (R**3 by pow missed
+    4096 m in the last place for 2 of the chute's 1000 radii, and the alpha = 16 run parted
+    at that sphere's first contact)."""
+    rng = np.random.default_rng(7)
+    r1, r2 = rng.uniform(0.04, 0.06, 20000), rng.uniform(0.001, 1.0, 20000)
+    rho, Y, nu = 2000.0, 8e9, rng.uniform(0.0, 0.5, 20000)
+    q = alpha ** 0.5
+    m1, m2 = contact.sphere_mass(rho, r1), contact.sphere_mass(rho, r2)
+    assert np.array_equal(contact.sphere_mass(rho, alpha * r1), alpha**3 * m1)
+    assert np.array_equal(contact.sphere_mass(rho, alpha * r2), alpha**3 * m2)
+    assert np.array_equal(contact.sphere_inertia(alpha**3 * m1, alpha * r1),
+                          alpha**5 * contact.sphere_inertia(m1, r1))
+    assert np.array_equal(contact.effective_radius(alpha * r1, alpha * r2),
+                          alpha * contact.effective_radius(r1, r2))
+    assert np.array_equal(contact.effective_mass(alpha**3 * m1, alpha**3 * m2),
+                          alpha**3 * contact.effective_mass(m1, m2))
+    reff = contact.effective_radius(r1, r2)
+    assert np.array_equal(contact.hertz_kappa(alpha * Y, nu, alpha * Y, nu, alpha * reff),
+                          alpha * q * contact.hertz_kappa(Y, nu, Y, nu, reff))
