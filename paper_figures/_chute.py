@@ -7,8 +7,9 @@ periodic in x, a rough base of fixed spheres). Its time step is fixed *before* s
 correctly scaled scenes carry dt * sqrt(alpha): for alpha = 16 and 1/16 every scaled
 number is the original times a power of two, and the scaled runs repeat the original's
 arithmetic exactly (the generated laws write squares and cubes as products for that:
-R**3 by pow broke it on 2026-12-22; see paper_figures/README.md). Naively scaled scenes keep the material, so their collision time
-scales as alpha^(9/10), not sqrt(alpha); their step is chosen afresh by the same rule.
+R**3 by pow broke it on 2026-12-22; see paper_figures/README.md). Naively scaled scenes
+keep the material, so their collision time scales as alpha^(9/10), not sqrt(alpha); their
+step is chosen afresh by the same rule.
 
 Runs live in ``<out>/chute_runs/<size>/<case>/`` (the DEM's results folders): a rerun
 resumes a run, and a finished run is only read back.

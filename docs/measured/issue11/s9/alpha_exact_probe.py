@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[4] / "paper_figures"))
 import _chute  # noqa: E402
 
 from collide import dem  # noqa: E402
+from collide.dem.space import periodic_dx_array  # noqa: E402
 
 alpha = float(eval(sys.argv[1])) if len(sys.argv) > 1 else 16.0
 cases = {c.key: c for c in _chute.cases("default")}
@@ -55,8 +56,7 @@ vp = A.velocities + so.dt * (1.5 * A.accelerations - 0.5 * A.previous_accelerati
 allp = np.vstack([x1, so.base_positions])
 allr = np.concatenate([so.radii, so.base_radii])
 for i in bad:
-    dx = allp[:, 0] - x1[i, 0]
-    dx -= so.length * np.round(dx / so.length)
+    dx = periodic_dx_array(allp[:, 0] - x1[i, 0], so.length)
     dy = allp[:, 1] - x1[i, 1]
     r = np.hypot(dx, dy)
     comp = so.radii[i] + allr - r
