@@ -155,6 +155,35 @@ def test_density_profile_of_one_disc_and_its_total_area():
     assert disc_area_below(10.0, 0.0, 1.0) == pytest.approx(np.pi)
 
 
+def test_density_profile_equals_the_sum_over_all_edges_and_refuses_nan():
+    """The profile evaluates each disc only at the edges it spans; against the direct sum
+    of every disc's area below every edge (the formula the docstring states), for discs
+    below the base, across it, above the top, on edges, and wider than many bins.
+    Tolerance: the direct sum cancels in below(e_k+1) - below(e_k), so its error is up to
+    n eps times a disc's area per bin; 1e-12 of pi sum(R^2) / (L w) covers that."""
+    rng = np.random.default_rng(7)
+    for trial in range(200):
+        n = int(rng.integers(1, 300))
+        L, H = rng.uniform(0.5, 20.0), rng.uniform(0.05, 3.0)
+        r = rng.uniform(0.5, 1.5, n) * rng.uniform(1e-3, 0.2)
+        y = rng.uniform(-0.3 * H, 1.3 * H, n)
+        w = float(rng.choice([1e-4, 1e-3, 1e-2, 5e-2, 0.3]) * rng.uniform(0.5, 2.0))
+        if trial % 5 == 0:
+            y = np.round(y / w) * w + (r if trial % 10 == 0 else 0.0)  # centres or bottoms on edges
+        base = rng.uniform(-0.1, 0.1)
+        z, phi = density_profile(np.column_stack([rng.uniform(0, L, n), y]), r, L, base,
+                                 bin_width=w, height=H)
+        edges = np.arange(int(np.ceil(H / w)) + 1) * w
+        below = disc_area_below(edges[:, None], (y - base)[None, :], r[None, :]).sum(axis=1)
+        np.testing.assert_array_equal(z, 0.5 * (edges[1:] + edges[:-1]))
+        np.testing.assert_allclose(phi, np.diff(below) / (L * np.diff(edges)), rtol=0,
+                                   atol=1e-12 * np.pi * np.sum(r**2) / (L * w))
+    z, phi = density_profile(np.zeros((0, 2)), [], 1.0, bin_width=0.1, height=1.0)
+    assert z.size == 10 and not phi.any()
+    with pytest.raises(ValueError, match=r"positions = nan is invalid: must be finite"):
+        density_profile([[0.1, np.nan]], [0.01], 1.0, bin_width=0.1, height=1.0)
+
+
 def test_profiles_temperature_and_steady_state(small):
     res = run(small, progress=False)
     prof = time_averaged_profiles(res.frames, bin_width=0.01, height=1.0, t_min=0.02)

@@ -159,14 +159,34 @@ def density_profile(positions, radii, length, base_level=0.0, *, bin_width, heig
     -------
     z, phi : ndarray, shape (b,)
         Bin centres above the base [m] and 2D solid fraction.
+
+    ``phi_k = sum_i [A_i(e_k+1) - A_i(e_k)] / (length (e_k+1 - e_k))`` with ``A_i`` the
+    area of disc i below a line (:func:`disc_area_below`), evaluated only at the
+    edges each disc spans: O(n R / w) work, not O(n b), and no cancellation between
+    sums over all the discs below.
     """
-    pos = np.asarray(positions, dtype=np.float64)
-    r = check.positive("radii", np.asarray(radii, dtype=np.float64))
+    pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+    r = np.asarray(radii, dtype=np.float64).reshape(-1)
     length = check.positive("length", length)
     edges = bin_edges(bin_width, height)
-    y = pos[:, 1] - base_level
-    below = disc_area_below(edges[:, None], y[None, :], r[None, :]).sum(axis=1)
-    phi = np.diff(below) / (length * np.diff(edges))
+    nb, w = edges.size - 1, float(bin_width)
+    area = np.zeros(nb)
+    if r.size:
+        r = check.positive("radii", r)
+        y = check.finite("positions", pos[:, 1]) - check.finite("base_level", base_level)
+        # from an edge below a disc's bottom, ceil(2 R / w) + 3 edges up (beyond them a
+        # disc adds 0 or pi R^2 to both edges of a bin, exactly); chunks of spheres keep
+        # the (spheres, edges) block small
+        lo = np.clip(np.floor((y - r) / w) - 1.0, 0, nb + 1).astype(np.int64)
+        span = min(int(np.ceil(2.0 * r.max() / w)) + 3, nb) + 1
+        step = max(1, (1 << 22) // span)
+        for a in range(0, r.size, step):
+            k = lo[a:a + step, None] + np.arange(span)
+            below = disc_area_below(edges[np.minimum(k, nb)], y[a:a + step, None],
+                                    r[a:a + step, None])
+            ins = k[:, :-1] < nb  # bin k lies between edges k and k + 1 <= nb
+            area += np.bincount(k[:, :-1][ins], (below[:, 1:] - below[:, :-1])[ins], nb)
+    phi = area / (length * np.diff(edges))
     return 0.5 * (edges[1:] + edges[:-1]), phi
 
 
