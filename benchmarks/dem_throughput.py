@@ -114,25 +114,35 @@ def compile_times() -> dict:
     return out
 
 
+@numba.njit(cache=True)
+def _triad_range(a, b, c, lo, hi, reps):
+    # (unsigned bounds: no wraparound of negative indices, so LLVM vectorizes the loop
+    # whether lo is a constant 0 or known at run time only)
+    for _ in range(reps):
+        for i in range(np.uint64(lo), np.uint64(hi)):
+            a[i] = b[i] + 1.5 * c[i]
+
+
 @numba.njit(parallel=True, cache=True)
 def _triad_threads(a, b, c, reps):
     n = a.size
-    for _ in range(reps):
-        for t in numba.prange(2):
-            for i in range(t * n // 2, (t + 1) * n // 2):
-                a[i] = b[i] + 1.5 * c[i]
+    for t in numba.prange(2):
+        _triad_range(a, b, c, t * n // 2, (t + 1) * n // 2, reps)
 
 
 @numba.njit(cache=True)
 def _triad(a, b, c, reps):
-    for _ in range(reps):
-        for i in range(a.size):
-            a[i] = b[i] + 1.5 * c[i]
+    _triad_range(a, b, c, 0, a.size, reps)
 
 
 def bandwidth() -> list[dict]:
     """Triad bandwidth [GB/s] (24 bytes per element), one core and two threads, for
-    working sets of 6, 96 and 384 MB (medians of 3)."""
+    working sets of 6, 96 and 384 MB (medians of 3). Both run the same compiled loop
+    (:func:`_triad_range`). Until session 10 the threads' loop started at an index known
+    at run time only, so numba checked every index for wraparound and LLVM did not
+    vectorize it, while the one-core loop started at 0 and was vectorized: 6 MB gave
+    53-74 GB/s on one core against 22-40 on two threads, a comparison of code, not of
+    the machine."""
     out = []
     for n in (256_000, 4_000_000, 16_000_000):
         a, b, c = np.zeros(n), np.ones(n), np.ones(n)

@@ -634,7 +634,10 @@ def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel
             forces[u, i, 0] = 0.0
             forces[u, i, 1] = 0.0
             forces[u, i, 2] = 0.0
-    return _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation)
+    # (unsigned bounds: numba then knows the row index is >= 0 and drops the wraparound
+    # of negative indices at each of the row's ~20 array accesses, which a loop from a
+    # start known only at run time pays; the serial kernel starts at a constant 0)
+    return _finish_rows(k, p, _row(lo), _row(hi), out, vp, wp, h, drift, use_vel, rotation)
 
 
 @numba.njit(cache=True)
