@@ -219,8 +219,9 @@ def run(scene: Scene, duration: float | None = None, out=None, *, dt: float | No
         output). For large runs: a million spheres take 40 MB a frame.
     threads : int
         Threads of the kernel (:func:`advance`; 1, the default, is serial: two
-        threads gained 1.1-1.5x on this project's 2-core machine, see
-        benchmarks/README.md). Results differ from serial at rounding only.
+        threads gain about 1.2x at 1000 spheres and 1.4-1.8x from 16 000 up on this
+        project's 2-core machine, see benchmarks/README.md). Results differ from
+        serial at rounding only.
 
     Returns
     -------
