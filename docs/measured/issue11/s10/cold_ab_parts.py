@@ -14,10 +14,11 @@ medians of the rounds' ratios (this / other), of each part and of the sum of the
 """
 import os
 import statistics
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s9"))
+from cold_ab import fresh_process  # noqa: E402
 
 SNIPPET = """
 import time
@@ -36,15 +37,8 @@ PARTS = ("import + scene", "initial_state", "first step", "state + step")
 
 
 def cold(checkout):
-    with tempfile.TemporaryDirectory() as cache:
-        script = Path(cache) / "first_step.py"
-        script.write_text(SNIPPET)
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(checkout))
-        out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
-                             text=True, check=True).stdout.split()
-        assert Path(out[3]).resolve().is_relative_to(Path(checkout).resolve()), out
-        a, b, c = map(float, out[:3])
-        return a, b, c, b + c
+    a, b, c = map(float, fresh_process(checkout, SNIPPET)[:3])
+    return a, b, c, b + c
 
 
 def main():

@@ -29,15 +29,21 @@ print(time.perf_counter() - t, collide.__file__)
 """
 
 
-def cold(checkout):
+def fresh_process(checkout, snippet):
+    """``snippet``'s printed words, run in a fresh process with an empty numba cache and
+    ``checkout`` first on the path (its last word must be a path in ``checkout``)."""
     with tempfile.TemporaryDirectory() as cache:
         script = Path(cache) / "first_step.py"
-        script.write_text(SNIPPET)
+        script.write_text(snippet)
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(checkout))
         out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
                              text=True, check=True).stdout.split()
-        assert Path(out[1]).resolve().is_relative_to(Path(checkout).resolve()), out
-        return float(out[0])
+        assert Path(out[-1]).resolve().is_relative_to(Path(checkout).resolve()), out
+        return out
+
+
+def cold(checkout):
+    return float(fresh_process(checkout, SNIPPET)[0])
 
 
 def main():
