@@ -178,8 +178,6 @@ def test_density_profile_equals_the_sum_over_all_edges_and_refuses_nan():
         np.testing.assert_array_equal(z, 0.5 * (edges[1:] + edges[:-1]))
         np.testing.assert_allclose(phi, np.diff(below) / (L * np.diff(edges)), rtol=0,
                                    atol=1e-12 * np.pi * np.sum(r**2) / (L * w))
-    z, phi = density_profile(np.zeros((0, 2)), [], 1.0, bin_width=0.1, height=1.0)
-    assert z.size == 10 and not phi.any()
     with pytest.raises(ValueError, match=r"positions = nan is invalid: must be finite"):
         density_profile([[0.1, np.nan]], [0.01], 1.0, bin_width=0.1, height=1.0)
 

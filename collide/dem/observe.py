@@ -120,6 +120,10 @@ class SteadyState:
 
 
 # --- profiles on plain arrays ------------------------------------------------------------
+#: most bins a profile may have (a bin width far below the spheres' size is a mistake)
+MAX_BINS = 10**7
+
+
 def disc_area_below(y, centre, radius):
     """Area of a disc (centre height ``centre``, radius) below the line at height ``y``.
 
@@ -134,6 +138,9 @@ def bin_edges(bin_width: float, height: float) -> np.ndarray:
     """Edges 0, w, 2w, ... covering [0, height] [m]."""
     w = check.positive("bin_width", bin_width)
     h = check.positive("height", height)
+    if not h / w <= MAX_BINS:
+        raise InputError(f"bin_width = {bin_width!r} is invalid: must give at most {MAX_BINS} "
+                         f"bins up to height = {height!r}, i.e. be >= {h / MAX_BINS:.3g}")
     return np.arange(int(np.ceil(h / w)) + 1) * w
 
 
@@ -163,30 +170,45 @@ def density_profile(positions, radii, length, base_level=0.0, *, bin_width, heig
     ``phi_k = sum_i [A_i(e_k+1) - A_i(e_k)] / (length (e_k+1 - e_k))`` with ``A_i`` the
     area of disc i below a line (:func:`disc_area_below`), evaluated only at the
     edges each disc spans: O(n R / w) work, not O(n b), and no cancellation between
-    sums over all the discs below.
+    sums over all the discs below. Discs wholly below the base or above ``height`` add
+    nothing. Non-finite positions, mismatched shapes, radii whose square is not a
+    finite positive number, more than ``MAX_BINS`` (10^7) bins or strips too thin for
+    float64 are an :class:`~collide.errors.InputError` naming the parameter.
     """
-    pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
-    r = np.asarray(radii, dtype=np.float64).reshape(-1)
+    pos = check.finite("positions", positions)
+    r = check.positive("radii", radii)
+    if pos.ndim != 2 or pos.shape[1] != 2 or r.shape != (pos.shape[0],):
+        raise InputError(f"positions of shape {pos.shape} with radii of shape {r.shape} is "
+                         "invalid: must be (n, 2) and (n,)")
     length = check.positive("length", length)
     edges = bin_edges(bin_width, height)
     nb, w = edges.size - 1, float(bin_width)
+    with np.errstate(over="ignore", under="ignore"):  # (refused just below)
+        rr = r.max() ** 2
+    check.result("the largest disc's R^2", rr, ("radii", float(r.max())), "finite and > 0")
+    base_level = check.finite("base_level", base_level)
+    with np.errstate(over="ignore"):  # (a height beyond float64 is beyond the profile)
+        y = pos[:, 1] - base_level
+    # only discs that reach into [0, height] add to a bin; each from an edge below its
+    # bottom, ceil(2 R / w) + 3 edges up (beyond them a disc adds 0 or pi R^2 to both
+    # edges of a bin, exactly); chunks of spheres keep the (spheres, edges) block small
+    inside = (y + r > 0.0) & (y - r < edges[-1])
+    y, r = y[inside], r[inside]
+    lo = np.clip(np.floor((y - r) / w) - 1.0, 0, nb + 1).astype(np.int64)
+    span = int(min(np.ceil(2.0 * r.max(initial=0.0) / w) + 3, nb)) + 1
+    step = max(1, (1 << 22) // span)
     area = np.zeros(nb)
-    if r.size:
-        r = check.positive("radii", r)
-        y = check.finite("positions", pos[:, 1]) - check.finite("base_level", base_level)
-        # from an edge below a disc's bottom, ceil(2 R / w) + 3 edges up (beyond them a
-        # disc adds 0 or pi R^2 to both edges of a bin, exactly); chunks of spheres keep
-        # the (spheres, edges) block small
-        lo = np.clip(np.floor((y - r) / w) - 1.0, 0, nb + 1).astype(np.int64)
-        span = min(int(np.ceil(2.0 * r.max() / w)) + 3, nb) + 1
-        step = max(1, (1 << 22) // span)
-        for a in range(0, r.size, step):
-            k = lo[a:a + step, None] + np.arange(span)
-            below = disc_area_below(edges[np.minimum(k, nb)], y[a:a + step, None],
-                                    r[a:a + step, None])
-            ins = k[:, :-1] < nb  # bin k lies between edges k and k + 1 <= nb
-            area += np.bincount(k[:, :-1][ins], (below[:, 1:] - below[:, :-1])[ins], nb)
-    phi = area / (length * np.diff(edges))
+    for a in range(0, r.size, step):
+        k = lo[a:a + step, None] + np.arange(span)
+        below = disc_area_below(edges[np.minimum(k, nb)], y[a:a + step, None],
+                                r[a:a + step, None])
+        ins = k[:, :-1] < nb  # bin k lies between edges k and k + 1 <= nb
+        area += np.bincount(k[:, :-1][ins], (below[:, 1:] - below[:, :-1])[ins], nb)
+    with np.errstate(over="ignore"):
+        phi = area / (length * np.diff(edges))
+    if not np.isfinite(phi).all():
+        raise InputError(f"length = {length!r} is invalid: the strips' areas length x "
+                         f"bin_width underflow (the profile is not finite)")
     return 0.5 * (edges[1:] + edges[:-1]), phi
 
 

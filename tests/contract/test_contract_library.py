@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from collide import material
-from collide.dem import chute_scene, run, steady_state
+from collide.dem import chute_scene, density_profile, run, steady_state
 from collide.dem.folder import ResultsFolder
 from collide.errors import ExternalToolError, InputError
 from collide.export import lammps, read_lammps_dump, run_lammps
@@ -79,6 +79,19 @@ def _cases():
     for v in [0, -1, 1.5, True, "2", 10**6]:
         add(lammps_command, dict(np=v), "np", f"lammps_command(np={v!r})")
     add(lammps_command, dict(lmp=""), "lmp", "lammps_command(lmp='')")
+    profile = dict(positions=[[0.1, 0.3], [0.5, 0.45]], radii=[0.05, 0.04], length=1.0,
+                   base_level=0.0, bin_width=0.01, height=1.0)
+    for key, values in {"positions": [[[0.1, math.nan], [0.5, 0.4]], [[math.inf, 0.3], [0, 0]],
+                                      "x", None, [], [[0.1, 0.3, 0.0], [0.5, 0.4, 0.0]],
+                                      [0.1, 0.3]],
+                        "radii": [[0.05, 0.0], [-1, 0.04], [math.nan, 0.04], [1e300, 0.04],
+                                  [0.05], "x", None],
+                        "length": [0, -1, math.nan, math.inf, 1e-320, "x"],
+                        "base_level": [math.nan, math.inf, "x", None],
+                        "bin_width": [0, -1, math.nan, 1e-300, "x"],
+                        "height": [0, -1, math.nan, math.inf]}.items():
+        for v in values:
+            add(density_profile, {**profile, key: v}, key, f"density_profile({key}={v!r})")
     for v in [0, 1, math.nan, "x", -1]:
         add(lammps, dict(scene=SCENE, folder="UNUSED", tolerance=v), "tolerance",
             f"lammps(tolerance={v!r})")
@@ -252,3 +265,16 @@ def test_steady_state_fuzz(window):
         assert "window" in str(exc)
         return
     assert math.isfinite(res.slope) and math.isfinite(res.noise)
+
+
+@given(y=ANY_FLOAT, radius=ANY_FLOAT, base=ANY_FLOAT, width=ANY_FLOAT)
+def test_density_profile_fuzz(y, radius, base, width):
+    """Either an InputError naming a parameter, or a finite, non-negative profile holding at
+    most the disc's area (to rounding)."""
+    try:
+        z, phi = density_profile([[0.2, y]], [radius], 2.0, base, bin_width=width, height=1.0)
+    except InputError as exc:
+        assert any(n in str(exc) for n in ("positions", "radii", "base_level", "bin_width"))
+        return
+    assert np.isfinite(phi).all() and (phi >= 0).all()
+    assert phi.sum() * 2.0 * width <= math.pi * radius**2 * (1 + 1e-12)
