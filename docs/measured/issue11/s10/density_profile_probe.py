@@ -14,15 +14,26 @@ import time
 
 import numpy as np
 
-from collide.dem.observe import bin_edges, density_profile
+from collide.dem.observe import bin_edges, density_profile, disc_area_below
 
 
-def direct(pos, r, L, base=0.0, *, bin_width, height, dt=np.float64):
-    pos, r = np.asarray(pos, dt), np.asarray(r, dt)
-    edges = bin_edges(bin_width, height).astype(dt)
-    u = np.clip((edges[:, None] - (pos[:, 1] - dt(base))[None, :]) / r[None, :], -1, 1)
-    below = (r[None, :] ** 2 * (u * np.sqrt(1 - u * u) + np.arcsin(u) + np.arcsin(dt(1)))).sum(1)
-    return np.diff(below) / (dt(L) * np.diff(edges))
+def direct(pos, r, L, base=0.0, *, bin_width, height):
+    """The sum of every disc's area below every edge (density_profile before afe3243)."""
+    pos, r = np.asarray(pos, float), np.asarray(r, float)
+    edges = bin_edges(bin_width, height)
+    below = disc_area_below(edges[:, None], (pos[:, 1] - base)[None, :], r[None, :]).sum(1)
+    return np.diff(below) / (L * np.diff(edges))
+
+
+def long_double(pos, r, L, *, bin_width, height):
+    """The same sum in long double: the independent reference (disc_area_below's formula
+    evaluated at 64-bit mantissa, pi / 2 as arcsin(1) in long double)."""
+    ld = np.longdouble
+    pos, r = np.asarray(pos, ld), np.asarray(r, ld)
+    edges = bin_edges(bin_width, height).astype(ld)
+    u = np.clip((edges[:, None] - pos[:, 1][None, :]) / r[None, :], -1, 1)
+    below = (r[None, :] ** 2 * (u * np.sqrt(1 - u * u) + np.arcsin(u) + np.arcsin(ld(1)))).sum(1)
+    return np.diff(below) / (ld(L) * np.diff(edges))
 
 
 rng = np.random.default_rng(1)
@@ -42,7 +53,7 @@ ws = wd = 0.0
 for t in range(60):
     r = rng.uniform(0.04, 0.06, 300)
     pos = np.column_stack([rng.uniform(0, 10, 300), rng.uniform(0, 1.5, 300)])
-    ref = direct(pos, r, 10, bin_width=0.01, height=3.0, dt=np.longdouble)
+    ref = long_double(pos, r, 10, bin_width=0.01, height=3.0)
     ws = max(ws, float(np.max(np.abs(density_profile(pos, r, 10, bin_width=0.01, height=3.0)[1]
                                      - ref))))
     wd = max(wd, float(np.max(np.abs(direct(pos, r, 10, bin_width=0.01, height=3.0) - ref))))
