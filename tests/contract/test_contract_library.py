@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from collide import material
 from collide.dem import chute_scene, density_profile, run, steady_state
+from collide.dem.observe import bin_edges
 from collide.dem.folder import ResultsFolder
 from collide.errors import ExternalToolError, InputError
 from collide.export import lammps, read_lammps_dump, run_lammps
@@ -92,6 +93,9 @@ def _cases():
                         "height": [0, -1, math.nan, math.inf]}.items():
         for v in values:
             add(density_profile, {**profile, key: v}, key, f"density_profile({key}={v!r})")
+    for key, v in [("bin_width", 1e-300), ("bin_width", 0), ("bin_width", math.nan),
+                   ("height", math.inf), ("height", -1)]:
+        add(bin_edges, {"bin_width": 0.01, "height": 1.0, key: v}, key, f"bin_edges({key}={v!r})")
     for v in [0, 1, math.nan, "x", -1]:
         add(lammps, dict(scene=SCENE, folder="UNUSED", tolerance=v), "tolerance",
             f"lammps(tolerance={v!r})")
