@@ -74,6 +74,13 @@ that of N = 1000 (benchmarks/README.md). Inside a call
 ``acc`` and ``ang`` live in ``accp`` and ``angp``; they are stored at the end of the
 call.
 
+Phase 3 (and the first drift of a call) works on flat views of the per-sphere arrays
+(:class:`_Rows`: x and y of row i at 2i and 2i + 1) with unsigned indices, and keeps
+no branch in its loop, so that LLVM vectorizes it (four rows at a time with AVX2; on
+the 2-D arrays numba multiplies each index by a row length known only at run time,
+and LLVM does not). The arithmetic of each row is unchanged, so are the results, bit
+for bit: 1.06x a step at N = 1000 and 64 000 (docs/measured/issue11/s11/).
+
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
 before the overlap check sees it: tunnelling), a centre below the lowest base centre
@@ -229,68 +236,132 @@ _hertz_kappa = numba.njit(contact.hertz_kappa, inline="always", cache=True)
 _effective_radius = numba.njit(contact.effective_radius, inline="always", cache=True)
 
 
+class _Rows(NamedTuple):
+    """Flat views of rows lo..hi-1 of the per-sphere arrays that phase 3 and
+    :func:`_drift` work on: x and y of row i at 2i and 2i + 1 (``vp``, ``wp``: the
+    predicted velocities and spins). Views of the same memory as the :class:`Kernel`
+    record, so they stay valid through the rebuilds, which reorder in place."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    spin: np.ndarray
+    acc: np.ndarray
+    ang: np.ndarray
+    accp: np.ndarray
+    angp: np.ndarray
+    radii: np.ndarray
+    inv_m: np.ndarray
+    inv_I: np.ndarray
+    ref: np.ndarray
+    vp: np.ndarray
+    wp: np.ndarray
+
+
 @numba.njit(inline="always")
-def _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation):
-    """Sphere i, its total force (fx, fy) and torque ti known: the second kick of
-    this step, then (if ``drift``) :func:`_move` into the next. ``h = 0`` sets the
-    accelerations only (the initial state).
+def _rows(k, lo, hi, vp, wp):
+    """The :class:`_Rows` of rows lo..hi-1."""
+    return _Rows(k.pos[lo:hi].reshape(-1), k.vel[lo:hi].reshape(-1), k.spin[lo:hi],
+                 k.acc[lo:hi].reshape(-1), k.ang[lo:hi], k.accp[lo:hi].reshape(-1),
+                 k.angp[lo:hi], k.radii[lo:hi], k.inv_m[lo:hi], k.inv_I[lo:hi],
+                 k.ref[lo:hi].reshape(-1), vp[lo:hi].reshape(-1), wp[lo:hi])
+
+
+# flat offsets, unsigned (so that numba drops the wraparound of negative indices)
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+_U3 = np.uint64(3)
+#: a row's mark in phase 3: its move's status (OK ... BELOW_BASE, in the bits of
+#: _MOVE) | _KICK if its kick is not finite
+_KICK = 8
+_MOVE = _KICK - 1
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The bits of a float64 as an int64: for x >= 0 (and NaN) they order as x does, so
+    the largest squared move is an integer maximum, which LLVM vectorizes."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _float(typingctx, b):
+    """The float64 of the bits b (the inverse of :func:`_bits`)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.float64))
+
+    return types.float64(types.int64), codegen
+
+
+@numba.njit(inline="always")
+def _finish(f, p, i, fx, fy, ti, h, drift, use_vel, rotation):
+    """Row i of the :class:`_Rows` f (i unsigned), its total force (fx, fy) and torque ti
+    known: the second kick of this step, then (if ``drift``) :func:`_move` into the
+    next. ``h = 0`` sets the accelerations only (the initial state).
 
     Returns (squared move since the list was built, the move's status: OK, TUNNEL,
     NOT_FINITE or BELOW_BASE, whether the kicked velocity or spin is not finite)."""
-    a0 = _fma(fx, k.inv_m[i], p.gx)
-    a1 = _fma(fy, k.inv_m[i], p.gy)
-    vx = _fma(h, a0, k.vel[i, 0])
-    vy = _fma(h, a1, k.vel[i, 1])
+    x0 = _U2 * i
+    x1 = x0 + _U1
+    a0 = _fma(fx, f.inv_m[i], p.gx)
+    a1 = _fma(fy, f.inv_m[i], p.gy)
+    vx = _fma(h, a0, f.vel[x0])
+    vy = _fma(h, a1, f.vel[x1])
     al = 0.0
     w = 0.0
     if rotation:
-        al = ti * k.inv_I[i]
-        w = _fma(h, al, k.spin[i])
+        al = ti * f.inv_I[i]
+        w = _fma(h, al, f.spin[i])
     kick_bad = not (abs(vx) + abs(vy) + abs(w) < np.inf)
     if not drift:
         # the end of a call: only here are acc and ang stored (inside a call they
         # live in accp and angp, so a step writes 24 bytes less per sphere)
-        k.acc[i, 0] = a0
-        k.acc[i, 1] = a1
-        k.vel[i, 0] = vx
-        k.vel[i, 1] = vy
+        f.acc[x0] = a0
+        f.acc[x1] = a1
+        f.vel[x0] = vx
+        f.vel[x1] = vy
         if rotation:
-            k.ang[i] = al
-            k.spin[i] = w
+            f.ang[i] = al
+            f.spin[i] = w
         return 0.0, OK, kick_bad
-    d2, why = _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation)
+    d2, why = _move(f, p, i, vx, vy, w, a0, a1, al, h, use_vel, rotation)
     return d2, why, kick_bad
 
 
 @numba.njit(inline="always")
-def _move(k, p, i, vx, vy, w, a0, a1, al, vp, wp, h, use_vel, rotation):
-    """Sphere i at velocity (vx, vy), spin w and accelerations (a0, a1, al) of step n:
-    the first kick and drift of step n + 1 and the predicted velocities at its end.
-    Returns (squared move since the list was built, the move's status)."""
+def _move(f, p, i, vx, vy, w, a0, a1, al, h, use_vel, rotation):
+    """Row i of the :class:`_Rows` f at velocity (vx, vy), spin w and accelerations
+    (a0, a1, al) of step n: the first kick and drift of step n + 1 and the predicted
+    velocities at its end. Returns (squared move since the list was built, the move's
+    status)."""
+    x0 = _U2 * i
+    x1 = x0 + _U1
     vx = _fma(h, a0, vx)
     vy = _fma(h, a1, vy)
-    k.vel[i, 0] = vx
-    k.vel[i, 1] = vy
-    x = _fma(p.dt, vx, k.pos[i, 0])
-    y = _fma(p.dt, vy, k.pos[i, 1])
-    k.pos[i, 0] = x
-    k.pos[i, 1] = y
+    f.vel[x0] = vx
+    f.vel[x1] = vy
+    x = _fma(p.dt, vx, f.pos[x0])
+    y = _fma(p.dt, vy, f.pos[x1])
+    f.pos[x0] = x
+    f.pos[x1] = y
     if use_vel:
         # v_n + dt (3/2 a_n - 1/2 a_{n-1}): Adams-Bashforth 2 (2 a_n is exact)
-        vp[i, 0] = _fma(h, 2.0 * a0 - k.accp[i, 0], vx)
-        vp[i, 1] = _fma(h, 2.0 * a1 - k.accp[i, 1], vy)
-        k.accp[i, 0] = a0
-        k.accp[i, 1] = a1
+        f.vp[x0] = _fma(h, 2.0 * a0 - f.accp[x0], vx)
+        f.vp[x1] = _fma(h, 2.0 * a1 - f.accp[x1], vy)
+        f.accp[x0] = a0
+        f.accp[x1] = a1
     if rotation:
         w = _fma(h, al, w)
-        k.spin[i] = w
+        f.spin[i] = w
         if use_vel:
-            wp[i] = _fma(h, 2.0 * al - k.angp[i], w)
-            k.angp[i] = al
-    ddx = x - k.ref[i, 0]
-    ddy = y - k.ref[i, 1]
+            f.wp[i] = _fma(h, 2.0 * al - f.angp[i], w)
+            f.angp[i] = al
+    ddx = x - f.ref[x0]
+    ddy = y - f.ref[x1]
     why = OK
-    lim = p.max_overlap * k.radii[i]
+    lim = p.max_overlap * f.radii[i]
     if not (_fma(vx, vx, vy * vy) * (p.dt * p.dt) <= lim * lim):  # the move; also NaN
         why = TUNNEL if np.isfinite(vx) and np.isfinite(vy) else NOT_FINITE
     elif y < p.y_floor:
@@ -311,18 +382,21 @@ def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
 
 
 @numba.njit(**_INNER)
-def _drift(k, p, lo, hi, vp, wp, h, use_vel, rotation):
-    """:func:`_move` of spheres lo..hi-1 from the stored velocities and accelerations
-    (the first step of a call). Returns (largest squared move since the build, a
-    failing sphere or -1, its status)."""
+def _drift(f, p, h, use_vel, rotation):
+    """:func:`_move` of the rows of the :class:`_Rows` f from their stored velocities and
+    accelerations (the first step of a call). Returns (largest squared move since the
+    build, a failing row or -1, its status)."""
     d2max = 0.0
     bad = -1
     why = OK
-    for i in range(lo, hi):
-        d2, w = _move(k, p, i, k.vel[i, 0], k.vel[i, 1], k.spin[i] if rotation else 0.0,
-                      k.acc[i, 0], k.acc[i, 1], k.ang[i] if rotation else 0.0, vp, wp, h,
-                      use_vel, rotation)
-        d2max, bad, why, _ = _record(i, d2, w, False, d2max, bad, why, -1)
+    for r in range(f.radii.size):
+        i = np.uint64(r)
+        x0 = _U2 * i
+        x1 = x0 + _U1
+        d2, w = _move(f, p, i, f.vel[x0], f.vel[x1], f.spin[i] if rotation else 0.0,
+                      f.acc[x0], f.acc[x1], f.ang[i] if rotation else 0.0, h, use_vel,
+                      rotation)
+        d2max, bad, why, _ = _record(r, d2, w, False, d2max, bad, why, -1)
     return d2max, bad, why
 
 
@@ -464,27 +538,54 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
 
 
 @numba.njit(**_INNER)
-def _finish_rows(k, p, lo, hi, out, vp, wp, h, drift, use_vel, rotation):
-    """Phase 3: spheres lo..hi-1, their forces complete in ``out`` (N, 3; reset to
-    zero here), then :func:`_finish`.
+def _finish_rows(f, p, out, marks, h, drift, use_vel, rotation):
+    """Phase 3: the rows of the :class:`_Rows` f, their forces complete in ``out``
+    (flat, 3 a row: fx, fy, torque; reset to zero here), then :func:`_finish`.
+    ``marks`` (a byte a row) is scratch.
 
     Returns (d2max, move_bad, move_status, kick_bad): the largest squared move since
-    the build, the first sphere whose move failed and why, the first whose kick is
-    not finite (-1: none)."""
-    d2max = 0.0
+    the build, the first row whose move failed and why, the first whose kick is not
+    finite (-1: none).
+
+    The loop of a step has no branch of note, so that LLVM vectorizes it: each row's
+    outcome goes into ``marks`` (its move's status | :data:`_KICK`), the outcomes are
+    or-ed, and the largest squared move is an integer maximum of their bits
+    (:func:`_bits`). Only if a row failed is ``marks`` searched for the first."""
+    m = f.radii.size
+    if not drift:  # the end of a call: a kick, no move
+        kbad = -1
+        for r in range(m):
+            i = np.uint64(r)
+            c = _U3 * i
+            _, _, kb = _finish(f, p, i, out[c], out[c + _U1], out[c + _U2], h, False,
+                               use_vel, rotation)
+            if kb and kbad < 0:
+                kbad = r
+        out[:] = 0.0
+        return 0.0, -1, OK, kbad
+    failed = 0
+    top = 0
+    for r in range(m):
+        i = np.uint64(r)
+        c = _U3 * i
+        d2, why, kb = _finish(f, p, i, out[c], out[c + _U1], out[c + _U2], h, True,
+                              use_vel, rotation)
+        s = why | (_KICK if kb else 0)
+        marks[i] = s
+        failed |= s
+        b = _bits(d2)
+        top = b if b > top else top
+    out[:] = 0.0
     mbad = -1
     mwhy = OK
     kbad = -1
-    for i in range(lo, hi):
-        fx = out[i, 0]
-        fy = out[i, 1]
-        ti = out[i, 2]
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
-        d2, why, kb = _finish(k, p, i, fx, fy, ti, vp, wp, h, drift, use_vel, rotation)
-        d2max, mbad, mwhy, kbad = _record(i, d2, why, kb, d2max, mbad, mwhy, kbad)
-    return d2max, mbad, mwhy, kbad
+    if failed:  # (then the step fails, and d2max is not used)
+        for r in range(m):
+            if marks[r] & _MOVE and mbad < 0:
+                mbad, mwhy = r, marks[r] & _MOVE
+            if marks[r] & _KICK and kbad < 0:
+                kbad = r
+    return _float(top), mbad, mwhy, kbad
 
 
 @numba.njit(**_INNER)
@@ -528,14 +629,14 @@ def _copy_velocities(k, vp, wp, n, rotation):
 
 
 @numba.njit(inline="always")
-def _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation):
+def _start(f, p, h, nsteps, built, lim2, use_vel, rotation):
     """The first kick, drift and prediction of a call (from the state's accelerations).
     Returns (a failing sphere or -1, its status, the largest squared move since the
     list's build if the list is kept, whether the list must be rebuilt)."""
     need = not built
     if nsteps == 0:
         return -1, OK, 0.0, need
-    d2max, bad, why = _drift(k, p, 0, p.n, vp, wp, h, use_vel, rotation)
+    d2max, bad, why = _drift(f, p, h, use_vel, rotation)
     return bad, why, 0.0 if need else d2max, need or d2max > lim2
 
 
@@ -555,9 +656,10 @@ def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
 @numba.njit(inline="always")
 def _scratch(N, T, size):
     """The per-call arrays: predicted velocities and spins, the force sums (one
-    accumulator per strip), and the list's row and touching arrays."""
+    accumulator per strip), the list's row and touching arrays, and phase 3's marks."""
     return (np.zeros((N, 2)), np.zeros(N), np.zeros((T, N, 3)),
-            np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32))
+            np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32),
+            np.empty(N, dtype=np.uint8))
 
 
 @numba.njit(inline="always")
@@ -566,12 +668,14 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
     use_vel = damping or friction
     n = p.n
     h = 0.5 * p.dt if nsteps > 0 else 0.0
-    vp, wp, forces, row_of, cl = _scratch(k.pos.shape[0], 1, nbr.size)
+    vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], 1, nbr.size)
     kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
-    bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
+    f = _rows(k, 0, n, vp, wp)
+    out = forces[0][:n].reshape(-1)  # (phase 3's view of the sums)
+    bad, why, max_disp, need = _start(f, p, h, nsteps, built, lim2, use_vel, rotation)
     if bad >= 0:
         return why, 1, 0, nbr, 0.0, bad, -1, 0.0
     status, bad_i, bad_j, done = OK, -1, -1, 0
@@ -586,8 +690,8 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
         c = _touching(k, p, nbr, row_of, kap, 0, k.start[n], cl)
         st, bi, bj, wv = _pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0],
                                 friction, rotation, damping)
-        d2max, mbad, mwhy, kbad = _finish_rows(k, p, 0, n, forces[0], vp, wp, h,
-                                               step < nsteps, use_vel, rotation)
+        d2max, mbad, mwhy, kbad = _finish_rows(f, p, out, marks, h, step < nsteps, use_vel,
+                                               rotation)
         worst = max(worst, wv)
         status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
         if status != OK:
@@ -618,10 +722,11 @@ def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
 
 
 @numba.njit(**_JIT)
-def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel, rotation):
+def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, marks, h, drift, use_vel,
+                  rotation):
     """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
     to its rows ``rows[recv[t]:recv[t + 1]]`` moved into ``forces[t]`` in strip order,
-    then :func:`_finish_rows`."""
+    then :func:`_finish_rows` on the strip's views (the rows it names are list rows)."""
     numba.literally(use_vel)
     numba.literally(rotation)
     out = forces[t]
@@ -634,10 +739,9 @@ def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, h, drift, use_vel
             forces[u, i, 0] = 0.0
             forces[u, i, 1] = 0.0
             forces[u, i, 2] = 0.0
-    # (unsigned bounds: numba then knows the row index is >= 0 and drops the wraparound
-    # of negative indices at each of the row's ~20 array accesses, which a loop from a
-    # start known only at run time pays; the serial kernel starts at a constant 0)
-    return _finish_rows(k, p, _row(lo), _row(hi), out, vp, wp, h, drift, use_vel, rotation)
+    d2, mb, mw, kb = _finish_rows(_rows(k, lo, hi, vp, wp), p, out[lo:hi].reshape(-1),
+                                  marks[lo:hi], h, drift, use_vel, rotation)
+    return d2, (mb + lo if mb >= 0 else mb), mw, (kb + lo if kb >= 0 else kb)
 
 
 @numba.njit(cache=True)
@@ -673,7 +777,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     n = p.n
     h = 0.5 * p.dt if nsteps > 0 else 0.0
     T = threads
-    vp, wp, forces, row_of, cl = _scratch(k.pos.shape[0], T, nbr.size)
+    vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], T, nbr.size)
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
         bounds[t] = (t * n) // T
@@ -683,7 +787,8 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
-    bad, why, max_disp, need = _start(k, p, vp, wp, h, nsteps, built, lim2, use_vel, rotation)
+    f = _rows(k, 0, n, vp, wp)
+    bad, why, max_disp, need = _start(f, p, h, nsteps, built, lim2, use_vel, rotation)
     if bad >= 0:
         return why, 1, 0, nbr, 0.0, bad, -1, 0.0
     status, bad_i, bad_j, done = OK, -1, -1, 0
@@ -704,7 +809,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
         for t in numba.prange(T):
             # (a strip's rows get shares from rows of their own and earlier strips only)
             d2, mb, mw, kb = _strip_finish(k, p, t, bounds[t], bounds[t + 1], forces, recv,
-                                           rows, vp, wp, h, drift, use_vel, rotation)
+                                           rows, vp, wp, marks, h, drift, use_vel, rotation)
             res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
         # strips in row order: the first failure of each check is the serial kernel's
         st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
