@@ -7,6 +7,7 @@ number of rebuilds for a known motion, absolute values of observables (a known l
 energies). Only public APIs: collide.dem.Scene / initial_state / advance / observables.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -366,3 +367,50 @@ def test_kernel_with_no_steps_only_evaluates_the_forces(threads):
     np.testing.assert_array_equal(k.spin, spin)
     np.testing.assert_allclose(k.acc, acc_ref, rtol=1e-12, atol=1e-12 * np.abs(acc_ref).max())
     assert np.abs(acc_ref[:, 1]).max() > 1.0  # gravity and contacts: not a trivial state
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threads_name_the_serial_kernels_failing_move(threads):
+    """A move that fails in a step's sweep (found in a strip's phase 3, not at the call's
+    start) names the sphere the serial kernel names, also in a later strip: a mutant that
+    subtracted the strip's first row from the failing row, instead of adding it,
+    survived the suite (its failing moves all lay in strip 0). Three spheres of the later
+    strips are each pushed 0.15 of a radius into their nearest neighbour (max_overlap is
+    0.25) and stepped at 25 times the suggested dt, at which the flow itself steps
+    cleanly: the call's first drift passes, and the first sweep's repulsion kicks a
+    pushed sphere or its neighbour beyond max_overlap of its radius in one step
+    ("tunnelling" at the move into step 2)."""
+    s = dem.chute_scene(n_particles=90, length=1.2, seed=5)
+    dt = suggest_timestep(s)
+    st = advance(s, initial_state(s), 30000, dt)
+    advance(s, st, 5, 25 * dt)  # no failure without the pushes
+    n, rng, later = s.n, np.random.default_rng(threads), 0
+    for trial in range(8):
+        # st.order: list row -> the user's sphere; rows from n // threads on: later strips
+        bad = st.order[rng.choice(np.arange(n // threads, n), size=3, replace=False)]
+        pos = st.positions.copy()
+        for i in bad:
+            d = np.hypot(*(st.positions - st.positions[i]).T)
+            d[i] = np.inf
+            j = int(np.argmin(d))
+            u = (st.positions[i] - st.positions[j]) / d[j]
+            pos[i] = st.positions[j] + u * (s.radii[i] + s.radii[j] - 0.15 * s.radii[i])
+        # the pushed spheres and what touches them (their repulsion kicks those too)
+        gap = pos[None, :, :] - pos[bad, None, :]
+        gap[..., 0] -= s.length * np.round(gap[..., 0] / s.length)  # the periodic image
+        d = np.hypot(gap[..., 0], gap[..., 1])
+        near = set(np.flatnonzero((d < s.radii[bad, None] + s.radii[None, :]).any(axis=0)))
+        start = dataclasses.replace(st, positions=pos).without_list()
+        fails = []
+        for T in (1, threads):
+            with pytest.raises(dem.SimulationError) as info:
+                advance(s, start, 5, 25 * dt, threads=T)
+            fails.append({key: info.value.failure[key]
+                          for key in ("check", "step", "sphere", "partner")})
+        assert fails[0]["check"] == "tunnelling" and fails[0]["step"] == st.step + 2
+        assert fails[0]["sphere"] in near and fails[0]["partner"] is None
+        assert fails[1] == fails[0], (trial, bad)
+        # the rows of the failing call's list (built from the same positions)
+        order = advance(s, start, 1, 1e-9 * dt).order
+        later += int(np.flatnonzero(order == fails[0]["sphere"])[0]) >= n // threads
+    assert later >= 4  # most failures lie in a strip whose first row is not 0
