@@ -18,3 +18,17 @@ def touching_pairs(scene, state):
     r = np.concatenate([scene.radii, scene.base_radii])
     close = brute_close(pos, r, scene.n, scene.length)
     return {(i, j) for i, j in zip(*np.nonzero(close)) if j > i}
+
+
+def pushed_into_nearest(positions, radii, spheres, depth):
+    """A copy of ``positions`` in which each of ``spheres`` is moved along the line to its
+    nearest neighbour (in ``positions``, no periodic image) until the two overlap by
+    ``depth`` of its radius."""
+    pos = np.array(positions, dtype=float)
+    for i in spheres:
+        d = np.hypot(*(positions - positions[i]).T)
+        d[i] = np.inf
+        j = int(np.argmin(d))
+        u = (positions[i] - positions[j]) / d[j]
+        pos[i] = positions[j] + u * (radii[i] + radii[j] - depth * radii[i])
+    return pos

@@ -17,7 +17,7 @@ from collide.dem.neighbours import build_list, min_length
 from collide.dem.simulate import Arrays, kinetic_energy
 from collide.materials import material
 
-from _dem import brute_close, touching_pairs
+from _dem import brute_close, pushed_into_nearest, touching_pairs
 
 
 @pytest.fixture(scope="module")
@@ -378,13 +378,7 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault)
             spins[bad] = np.nan
             start = dataclasses.replace(st, spins=spins)
         else:
-            pos = st.positions.copy()
-            for i in bad:
-                d = np.hypot(*(st.positions - st.positions[i]).T)
-                d[i] = np.inf
-                j = int(np.argmin(d))
-                u = (st.positions[i] - st.positions[j]) / d[j]
-                pos[i] = st.positions[j] + u * (s.radii[i] + s.radii[j] - 0.6 * s.radii[i])
+            pos = pushed_into_nearest(st.positions, s.radii, bad, 0.6)
             start = dataclasses.replace(st, positions=pos)
         fails = []
         for T in (1, threads):

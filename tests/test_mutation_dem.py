@@ -17,6 +17,8 @@ from collide import contact, dem, material
 from collide.collision import restitution
 from collide.dem import Scene, advance, initial_state, suggest_timestep
 
+from _dem import pushed_into_nearest
+
 CHUTE = material("chute")
 
 
@@ -388,13 +390,7 @@ def test_threads_name_the_serial_kernels_failing_move(threads):
     for trial in range(8):
         # st.order: list row -> the user's sphere; rows from n // threads on: later strips
         bad = st.order[rng.choice(np.arange(n // threads, n), size=3, replace=False)]
-        pos = st.positions.copy()
-        for i in bad:
-            d = np.hypot(*(st.positions - st.positions[i]).T)
-            d[i] = np.inf
-            j = int(np.argmin(d))
-            u = (st.positions[i] - st.positions[j]) / d[j]
-            pos[i] = st.positions[j] + u * (s.radii[i] + s.radii[j] - 0.15 * s.radii[i])
+        pos = pushed_into_nearest(st.positions, s.radii, bad, 0.15)
         # the pushed spheres and what touches them (their repulsion kicks those too)
         gap = pos[None, :, :] - pos[bad, None, :]
         gap[..., 0] -= s.length * np.round(gap[..., 0] / s.length)  # the periodic image
