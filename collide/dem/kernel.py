@@ -79,7 +79,7 @@ Phase 3 (and the first drift of a call) works on flat views of the per-sphere ar
 no branch in its loop, so that LLVM vectorizes it (four rows at a time with AVX2; on
 the 2-D arrays numba multiplies each index by a row length known only at run time,
 and LLVM does not). The arithmetic of each row is unchanged, so are the results, bit
-for bit: 1.06x a step at N = 1000 and 64 000 (docs/measured/issue11/s11/).
+for bit: 1.07x a step at N = 1000 and 64 000 (docs/measured/issue11/s11/).
 
 Failure checks, every step: a non-finite position or velocity, a sphere that moved
 more than ``max_overlap`` of its radius in one step (it could pass through a partner
