@@ -26,8 +26,9 @@ the same number of steps at the same dt:
 
 Threads use numba's default threading layer (OpenMP here; ``NUMBA_THREADING_LAYER``
 overrides it, and the layer used is in the JSON). Measured on an idle machine at
-N = 64 000: OpenMP 1.3-1.8x over serial (session 10), workqueue 1.0x (session 3) (its threads sleep between the two
-parallel regions of every step and take longer to wake than the region lasts). Under
+N = 64 000: OpenMP 1.5-2.1x over serial (session 11), workqueue 1.0x (session 3: its
+threads sleep between the two parallel regions of every step and take longer to wake
+than the region lasts). Under
 load OpenMP's spin-waiting costs CPU time, so the CPU time of the threaded run against
 the serial one (its parallel efficiency) is printed too.
 

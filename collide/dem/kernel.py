@@ -369,18 +369,6 @@ def _move(f, p, i, vx, vy, w, a0, a1, al, h, use_vel, rotation):
     return _fma(ddx, ddx, ddy * ddy), why
 
 
-@numba.njit(inline="always")
-def _record(i, d2, why, kick_bad, d2max, mbad, mwhy, kbad):
-    """Sphere i's outcome (of :func:`_finish` or :func:`_move`) folded into a pass's: the
-    largest squared move, the first sphere whose move failed and why, the first whose
-    kick did."""
-    if why != OK and mbad < 0:
-        mbad, mwhy = i, why
-    if kick_bad and kbad < 0:
-        kbad = i
-    return (d2 if d2 > d2max else d2max), mbad, mwhy, kbad
-
-
 @numba.njit(**_INNER)
 def _drift(f, p, h, use_vel, rotation):
     """:func:`_move` of the rows of the :class:`_Rows` f from their stored velocities and
@@ -396,7 +384,9 @@ def _drift(f, p, h, use_vel, rotation):
         d2, w = _move(f, p, i, f.vel[x0], f.vel[x1], f.spin[i] if rotation else 0.0,
                       f.acc[x0], f.acc[x1], f.ang[i] if rotation else 0.0, h, use_vel,
                       rotation)
-        d2max, bad, why, _ = _record(r, d2, w, False, d2max, bad, why, -1)
+        if w != OK and bad < 0:
+            bad, why = r, w
+        d2max = d2 if d2 > d2max else d2max
     return d2max, bad, why
 
 
