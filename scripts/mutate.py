@@ -190,6 +190,10 @@ EQUIVALENT = {
                "and a * b = b * a exactly, so the two are the same bits",
     "m840ec5": "_drift passes kick_bad = True to _record instead of False: _record then sets "
                "its kick index, which _drift discards (it returns d2max, bad and why only)",
+    # session 11 (_record folded into _drift: a new draw of kernel mutants)
+    "m7066af": "_pairs' initial bad_i = -1 -> 1: _pairs sets bad_i together with status "
+               "OVERLAP, and its callers (_outcome, the strips' merge) read bad_i only when "
+               "the status is not OK",
 }
 
 SWAP_OPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}

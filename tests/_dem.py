@@ -32,3 +32,21 @@ def pushed_into_nearest(positions, radii, spheres, depth):
         u = (positions[i] - positions[j]) / d[j]
         pos[i] = positions[j] + u * (radii[i] + radii[j] - depth * radii[i])
     return pos
+
+
+def strip_of(n, strips):
+    """The strip of each list row for a kernel of ``strips`` threads."""
+    bounds = np.array([(t * n) // strips for t in range(strips + 1)])
+    return np.searchsorted(bounds, np.arange(n), side="right") - 1
+
+
+def across_strips(st, n, strips):
+    """Rows listed as partners by a row of another strip (brute force over the state's
+    list): their sums come from two strips' accumulators."""
+    strip = strip_of(n, strips)
+    want = np.zeros(n, dtype=bool)
+    for i in range(n):
+        for j in st.list_index[st.list_start[i]:st.list_start[i + 1]]:
+            if j < n and strip[j] != strip[i]:
+                want[j] = True
+    return want

@@ -17,7 +17,7 @@ from collide.dem.neighbours import build_list, min_length
 from collide.dem.simulate import Arrays, kinetic_energy
 from collide.materials import material
 
-from _dem import brute_close, pushed_into_nearest, touching_pairs
+from _dem import across_strips, brute_close, pushed_into_nearest, strip_of, touching_pairs
 
 
 @pytest.fixture(scope="module")
@@ -324,31 +324,13 @@ def test_failure_checks(fault, threads):
         assert {info.value.failure["sphere"], info.value.failure["partner"]} == {0, 1}
 
 
-def _strip_of(n, strips):
-    """The strip of each list row for a kernel of ``strips`` threads."""
-    bounds = np.array([(t * n) // strips for t in range(strips + 1)])
-    return np.searchsorted(bounds, np.arange(n), side="right") - 1
-
-
 def _strips_spanned(s, st, strips):
     """The largest strip distance between two touching mobile spheres (brute force)."""
     n = s.n
-    strip = _strip_of(n, strips)
+    strip = strip_of(n, strips)
     pos, radii = st.positions[st.order], s.radii[st.order]  # list order
     i, j = np.nonzero(brute_close(pos, radii, n, s.length))
     return int(np.abs(strip[i] - strip[j]).max())
-
-
-def _across_strips(st, n, strips):
-    """Rows listed as partners by a row of another strip (brute force over the list):
-    their sums come from two strips' accumulators."""
-    strip = _strip_of(n, strips)
-    want = np.zeros(n, dtype=bool)
-    for i in range(n):
-        for j in st.list_index[st.list_start[i]:st.list_start[i + 1]]:
-            if j < n and strip[j] != strip[i]:
-                want[j] = True
-    return want
 
 
 @pytest.mark.parametrize("fault", ["spin", "overlap"])
@@ -367,7 +349,7 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault)
     st = advance(s, initial_state(s), 200, dt)
     n = s.n
     k, _, _ = S._kernel(s, S.Arrays.of(s), st)
-    across = k.order[np.flatnonzero(_across_strips(st, n, threads))]  # user indices
+    across = k.order[np.flatnonzero(across_strips(st, n, threads))]  # user indices
     assert across.size > 0
     rng = np.random.default_rng(threads)
     for trial in range(24):

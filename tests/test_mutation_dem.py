@@ -17,7 +17,7 @@ from collide import contact, dem, material
 from collide.collision import restitution
 from collide.dem import Scene, advance, initial_state, suggest_timestep
 
-from _dem import pushed_into_nearest
+from _dem import across_strips, pushed_into_nearest
 
 CHUTE = material("chute")
 
@@ -410,3 +410,61 @@ def test_threads_name_the_serial_kernels_failing_move(threads):
         order = advance(s, start, 1, 1e-9 * dt).order
         later += int(np.flatnonzero(order == fails[0]["sphere"])[0]) >= n // threads
     assert later >= 4  # most failures lie in a strip whose first row is not 0
+
+
+@pytest.fixture(scope="module")
+def pile():
+    """90 spheres settled at rest on a flat base (every sphere in contact), carrying
+    the neighbour list."""
+    s = dem.chute_scene(n_particles=90, length=1.2, slope_deg=0.0, seed=0)
+    dt = suggest_timestep(s)
+    return s, dt, advance(s, initial_state(s), 150000, dt)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 4])
+def test_receivers_are_the_rows_partnered_from_another_strip(pile, threads):
+    """The threaded kernel merges, into each strip's sums, the shares that earlier strips
+    added to its rows: exactly the rows that a row of another strip lists (against a
+    brute-force pass over the list). A mutant that also took the strips' own partners
+    (and base rows, beyond the array) survived: adding the zeros of the other
+    accumulators changes no force."""
+    from collide.dem import kernel as K
+
+    s, _, st = pile
+    n = s.n
+    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+    recv, rows = K._receivers(st.list_start.astype(np.int32), st.list_index.astype(np.int32),
+                              bounds, n)
+    want = np.flatnonzero(across_strips(st, n, threads))
+    assert want.size > 0
+    np.testing.assert_array_equal(rows, want)  # ascending, each once
+    np.testing.assert_array_equal(recv, np.searchsorted(want, bounds))  # a strip's share
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+@pytest.mark.parametrize("fault", ["move", "kick"])
+def test_threads_name_a_failing_first_row_of_a_strip(pile, threads, fault):
+    """The first row of each later strip is made to fail in the call's first sweep: its
+    inverse mass scaled by 1e12 (its contact force then kicks it beyond max_overlap of
+    its radius in one step: "move") or set to inf (its kick is not finite: "kick"). The
+    threaded kernel reports the list row the serial kernel reports, that row (a strip
+    returns its failing rows local to the strip; a mutant that left a failing local row
+    0 untranslated survived: no test had made a strip's first row fail)."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt, st = pile
+    n = s.n
+    p = S.params(s, dt)
+    for t in range(1, threads):
+        r0 = (t * n) // threads
+        outs = []
+        for T in (1, threads):
+            k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+            assert np.hypot(*(k.acc[r0] - [p.gx, p.gy])) > 1.0  # r0 is in contact
+            k.inv_m[r0] = np.inf if fault == "kick" else 1e12 * k.inv_m[r0]
+            out = K.make_advance(*S._flags(s), T)(k, p, nbr, built, 5)
+            outs.append((out[0], out[1], out[2], out[5], out[6]))
+        want = (K.NOT_FINITE, 1, 0, r0, -1) if fault == "kick" else (K.TUNNEL, 2, 0, r0, -1)
+        assert outs[0] == want, (t, outs)
+        assert outs[1] == outs[0], (t, outs)
