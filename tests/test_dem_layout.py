@@ -222,6 +222,41 @@ def test_parallel_kernel(request, scene, threads):
                                atol=1e-11 * float(s.radii.mean()))
 
 
+@pytest.mark.parametrize("threads, block", [(2, 1), (2, 7), (3, 5)])
+def test_blocks_of_a_strip_change_no_bit(flowing, threads, block):
+    """A strip's rows that no other strip lists get phase 3 block by block, fused with
+    phases 1 and 2 (kernel._sweep): any block gives the same bits in every array of the
+    kernel as one block a strip, through rebuilds. A block finished before its sums
+    were complete, or a row moved before a later row of the strip read it, would not."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt = flowing
+    st = initial_state(s)
+    p = S.params(s, dt)
+    runs = []
+    for b in (block, 1 << 30):
+        k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+        out = K.make_advance(*S._flags(s), threads, b)(k, p, nbr, built, 2000)
+        runs.append((out[:3], k, nbr))
+    assert runs[0][0] == runs[1][0] and runs[0][0][0] == K.OK and runs[0][0][2] >= 2
+    for name, a, b in zip(K.Kernel._fields, runs[0][1], runs[1][1]):
+        np.testing.assert_array_equal(a, b, err_msg=name)
+    # most rows are fused, in several blocks a strip (the list of the last build)
+    k, nbr, n = runs[0][1], runs[0][2], s.n
+    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+    se = K._split(bounds, *K._receivers(k.start, nbr, bounds, n))
+    assert (se[:, 1] - se[:, 0]).sum() >= 0.5 * n
+    assert ((se[:, 1] - se[:, 0]) >= 3 * block).all()
+
+
+def test_block_must_be_positive():
+    from collide.dem import kernel as K
+
+    with pytest.raises(ValueError, match="block = 0 is invalid: must be an integer >= 1"):
+        K.make_advance(True, True, True, 2, 0)
+
+
 @pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])
 def test_bad_thread_count_is_refused(flowing, threads):
     s, dt = flowing

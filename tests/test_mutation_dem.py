@@ -468,3 +468,65 @@ def test_threads_name_a_failing_first_row_of_a_strip(pile, threads, fault):
         want = (K.NOT_FINITE, 1, 0, r0, -1) if fault == "kick" else (K.TUNNEL, 2, 0, r0, -1)
         assert outs[0] == want, (t, outs)
         assert outs[1] == outs[0], (t, outs)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 4])
+def test_split_leaves_the_rows_listed_across_strips_at_the_ends(pile, threads):
+    """kernel._split: in each strip, the rows that no other strip lists and that lie
+    between the last such row below the strip's middle and the first at or above it
+    (against numpy over the brute-force rows of the test above). Narrower, the fused
+    rows would be fewer (the same physics, slower); wider, a row would be finished
+    before another strip's share reached it."""
+    from collide.dem import kernel as K
+
+    s, _, st = pile
+    n = s.n
+    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+    listed = np.flatnonzero(across_strips(st, n, threads))
+    se = K._split(bounds, *K._receivers(st.list_start.astype(np.int32),
+                                         st.list_index.astype(np.int32), bounds, n))
+    for t in range(threads):
+        lo, hi = bounds[t], bounds[t + 1]
+        mid = (lo + hi) // 2
+        mine = listed[(listed >= lo) & (listed < hi)]
+        below, above = mine[mine < mid], mine[mine >= mid]
+        want = (below.max() + 1 if below.size else lo, above.min() if above.size else hi)
+        assert tuple(se[t]) == want, (t, se[t], want)
+    assert (se[:, 1] - se[:, 0]).sum() >= 0.25 * n  # (this pile has rows to fuse)
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+@pytest.mark.parametrize("faults", [("move", "move"), ("kick", "kick"), ("move", "kick"),
+                                    ("kick", "move")])
+@pytest.mark.parametrize("where", ["later block", "last rows"])
+def test_blocks_name_the_first_failing_row(pile, threads, faults, where):
+    """Two rows of the last strip fail in the call's first sweep (the faults of the test
+    above): one of its fused rows (kernel._split), and one in a later block of 4 fused
+    rows or among the strip's last, listed rows, finished in the second parallel region.
+    With blocks of 4 rows and of a whole strip, the threaded kernel reports what the
+    serial kernel reports: a kick that is not finite before a failing move, and the
+    lower row of the two for the same check."""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt, st = pile
+    n = s.n
+    p = S.params(s, dt)
+    k, nbr, _ = S._kernel(s, S.Arrays.of(s), st)
+    bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+    lo, e = K._split(bounds, *K._receivers(k.start, nbr, bounds, n))[threads - 1]
+    hi = bounds[threads]
+    assert e - lo >= 10 and hi - e >= 2  # (the pile: the last strip has both)
+    rows = (lo + 1, lo + 9) if where == "later block" else (lo + 1, hi - 1)
+    outs = []
+    for T, block in ((1, 4096), (threads, 4), (threads, 4096)):
+        k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
+        for r, fault in zip(rows, faults):
+            assert np.hypot(*(k.acc[r] - [p.gx, p.gy])) > 1.0  # r is in contact
+            k.inv_m[r] = np.inf if fault == "kick" else 1e12 * k.inv_m[r]
+        out = K.make_advance(*S._flags(s), T, block)(k, p, nbr, built, 5)
+        outs.append((out[0], out[1], out[2], out[5], out[6]))
+    first = rows[faults.index("kick")] if "kick" in faults else rows[0]
+    want = (K.NOT_FINITE, 1, 0, first, -1) if "kick" in faults else (K.TUNNEL, 2, 0, first, -1)
+    assert outs[0] == want, outs
+    assert outs[1] == outs[0] and outs[2] == outs[0], outs

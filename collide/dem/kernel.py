@@ -89,13 +89,18 @@ radius. The kernel stops at the first and reports it; moves beyond the skin are 
 failure (the list is rebuilt before the forces).
 
 Threads. ``threads >= 2`` splits the rows into that many contiguous strips of the
-list order (columns of cells, so strips are slabs of the chute). One parallel region
+list order (columns of cells, so strips are slabs of the chute). A first parallel region
 runs phases 1 and 2 of each strip, adding into the strip's own accumulator
-``forces[t]``; a second runs phase 3, where strip t first moves into ``forces[t]`` what
-earlier strips u < t added to its rows (the half list gives a row partners in its own
-or later strips only; the rows with partners in earlier strips, a few columns at each
-end of a strip where the period wraps, are listed at each build), then finishes its
-rows as the serial kernel does.
+``forces[t]``. The half list gives a row partners in its own or later strips only; the
+rows that rows of earlier strips list (a few columns at each end of a strip where the
+period wraps) are found at each build (:func:`_receivers`). All other rows of a strip
+(:func:`_split`) get phase 3 in the same region, fused with phases 1 and 2 block by
+block (:func:`_sweep`): two threads share the memory bus, and a block's arrays are still
+in the cache for its phase 3 (1.14-1.17x on 2 threads at N = 10^6, 1.02x at 64 000;
+4096 rows a block, 1.5-2.5 % faster than 1024). In a second region each strip moves into
+``forces[t]`` what earlier strips u < t added to its listed rows and finishes those rows.
+(The serial kernel keeps its three whole sweeps: fused, it ran 0.96-0.97x at N = 1000
+and 1.03x at 10^6; docs/measured/issue11/s12/.)
 No races; the result is bit-identical from run to run for a fixed thread count, and
 to the serial kernel except at rounding for spheres with partners in two strips.
 """
@@ -695,28 +700,93 @@ def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
 # --- threads ---------------------------------------------------------------------------
 # the parallel region calls these as opaque functions (bodies inlined into prange gave
 # wrong forces with numba 0.68); each works on one strip
+@numba.njit(inline="always")
+def _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, lo, hi, friction, rotation,
+                    damping):
+    """Phases 1 and 2 of rows lo..hi-1: :func:`_touching` and :func:`_pairs` on views
+    of their list entries (loops from a constant 0: with a start known only at run time
+    the two loops are 15-20 % slower)."""
+    e0, e1 = k.start[lo], k.start[hi]
+    nbr_b, row_b, cl_b, kap_b = nbr[e0:e1], row_of[e0:e1], cl[e0:e1], kap[e0:e1]
+    c = _touching(k, p, nbr_b, row_b, kap_b, 0, e1 - e0, cl_b)
+    return _pairs(k, p, nbr_b, row_b, cl_b, 0, c, kap_b, vp, wp, out, friction, rotation,
+                  damping)
+
+
+@numba.njit(inline="always")
+def _part(f, lo, hi):
+    """Rows lo..hi-1 of the :class:`_Rows` f (slices of the flat views: no reshape)."""
+    a, b = 2 * lo, 2 * hi
+    return _Rows(f.pos[a:b], f.vel[a:b], f.spin[lo:hi], f.acc[a:b], f.ang[lo:hi],
+                 f.accp[a:b], f.angp[lo:hi], f.radii[lo:hi], f.inv_m[lo:hi], f.inv_I[lo:hi],
+                 f.ref[a:b], f.vp[a:b], f.wp[lo:hi])
+
+
+@numba.njit(inline="always")
+def _sweep(k, f, p, nbr, row_of, cl, kap, vp, wp, out, outf, marks, lo, hi, h, drift, use_vel,
+           friction, rotation, damping, block):
+    """Phases 1, 2 and 3 of a step for rows lo..hi-1, ``block`` rows at a time, so that
+    a block's arrays are still in the cache for its phase 3.
+
+    The same step, bit for bit: a row's sums get shares only from rows it lists and rows
+    that list it, and the half list gives the latter lower indices; so when phases 1 and 2
+    have passed row r, its sums are complete in the same order, and the rows phase 3 then
+    moves are never read again in this step (a row reads only partners of higher index).
+    Returns (status, i, j, worst, d2max, move_bad, move_status, kick_bad) of
+    :func:`_pairs` and :func:`_finish_rows` together (the first failure of each check
+    in row order)."""
+    st, bi, bj, worst = OK, -1, -1, 0.0
+    d2max, mbad, mwhy, kbad = 0.0, -1, OK, -1
+    for r0 in range(lo, hi, block):
+        r1 = min(r0 + block, hi)
+        s, i, j, w = _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, r0, r1,
+                                     friction, rotation, damping)
+        worst = max(worst, w)
+        if st == OK and s != OK:
+            st, bi, bj = s, i, j
+        d2, mb, mw, kb = _finish_rows(_part(f, r0, r1), p, outf[3 * r0:3 * r1], marks[r0:r1],
+                                      h, drift, use_vel, rotation)
+        d2max = max(d2max, d2)
+        if mbad < 0 and mb >= 0:
+            mbad, mwhy = mb + r0, mw
+        if kbad < 0 and kb >= 0:
+            kbad = kb + r0
+    return st, bi, bj, worst, d2max, mbad, mwhy, kbad
+
+
 @numba.njit(**_JIT)
-def _strip_forces(k, p, nbr, row_of, cl, lo, hi, kap, vp, wp, out, friction,
-                  rotation, damping):
-    """Phases 1 and 2 of the list entries lo..hi-1 (a strip's rows)."""
+def _strip_forces(k, f, p, nbr, row_of, cl, kap, vp, wp, forces, marks, t, lo, s, e, hi, h,
+                  drift, use_vel, friction, rotation, damping, block):
+    """The first parallel region, strip t (rows lo..hi-1): phases 1 and 2 of all its
+    rows, and phase 3 (:func:`_sweep`) of the rows s..e-1 that no other strip lists
+    (rows lo..s-1 and e..hi-1 hold all that are listed, :func:`_split`): their sums are
+    complete in ``forces[t]``, and no other strip reads them. Returns :func:`_sweep`'s
+    results."""
     # compiled per value of the flags, so that unused terms are removed (+30 %)
     numba.literally(friction)
     numba.literally(rotation)
     numba.literally(damping)
-    # on views of the strip's entries, so that the loops start at a constant 0 (with a
-    # start only known at run time the two loops are 15-20 % slower)
-    nbr_s, row_s, cl_s, kap_s = nbr[lo:hi], row_of[lo:hi], cl[lo:hi], kap[lo:hi]
-    c = _touching(k, p, nbr_s, row_s, kap_s, 0, hi - lo, cl_s)
-    return _pairs(k, p, nbr_s, row_s, cl_s, 0, c, kap_s, vp, wp, out, friction, rotation,
-                  damping)
+    numba.literally(use_vel)
+    out = forces[t]
+    st, bi, bj, worst = _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, lo, s,
+                                        friction, rotation, damping)
+    st2, bi2, bj2, w2, d2, mb, mw, kb = _sweep(
+        k, f, p, nbr, row_of, cl, kap, vp, wp, out, out[:p.n].reshape(-1), marks, s, e, h,
+        drift, use_vel, friction, rotation, damping, block)
+    st3, bi3, bj3, w3 = _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, e, hi,
+                                        friction, rotation, damping)
+    if st == OK:
+        st, bi, bj = (st2, bi2, bj2) if st2 != OK else (st3, bi3, bj3)
+    return st, bi, bj, max(worst, w2, w3), d2, mb, mw, kb
 
 
 @numba.njit(**_JIT)
-def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, marks, h, drift, use_vel,
+def _strip_finish(f, p, t, lo, s, e, hi, forces, recv, rows, marks, h, drift, use_vel,
                   rotation):
-    """Phase 3 of strip t (rows lo..hi-1): the shares that earlier strips u < t added
+    """The second parallel region, strip t: the shares that earlier strips u < t added
     to its rows ``rows[recv[t]:recv[t + 1]]`` moved into ``forces[t]`` in strip order,
-    then :func:`_finish_rows` on the strip's views (the rows it names are list rows)."""
+    then :func:`_finish_rows` of rows lo..s-1 and e..hi-1. Returns the results of both
+    (:func:`_finish_rows`', with list rows)."""
     numba.literally(use_vel)
     numba.literally(rotation)
     out = forces[t]
@@ -729,9 +799,37 @@ def _strip_finish(k, p, t, lo, hi, forces, recv, rows, vp, wp, marks, h, drift, 
             forces[u, i, 0] = 0.0
             forces[u, i, 1] = 0.0
             forces[u, i, 2] = 0.0
-    d2, mb, mw, kb = _finish_rows(_rows(k, lo, hi, vp, wp), p, out[lo:hi].reshape(-1),
-                                  marks[lo:hi], h, drift, use_vel, rotation)
-    return d2, (mb + lo if mb >= 0 else mb), mw, (kb + lo if kb >= 0 else kb)
+    outf = out[:p.n].reshape(-1)
+    d2a, mba, mwa, kba = _finish_rows(_part(f, lo, s), p, outf[3 * lo:3 * s], marks[lo:s],
+                                      h, drift, use_vel, rotation)
+    d2b, mbb, mwb, kbb = _finish_rows(_part(f, e, hi), p, outf[3 * e:3 * hi], marks[e:hi],
+                                      h, drift, use_vel, rotation)
+    return (d2a, (mba + lo if mba >= 0 else mba), mwa, (kba + lo if kba >= 0 else kba),
+            d2b, (mbb + e if mbb >= 0 else mbb), mwb, (kbb + e if kbb >= 0 else kbb))
+
+
+@numba.njit(cache=True)
+def _split(bounds, recv, rows):
+    """Per strip t, rows ``se[t, 0]``..``se[t, 1] - 1`` that no list entry of another
+    strip names (:func:`_receivers`): all such rows lie below the strip's middle row
+    or at or above it, so the named ones lie at its ends (a few columns: in practice
+    the strip's first columns and, in the last strip, the last, named across the
+    period). Returns se."""
+    T = bounds.size - 1
+    se = np.empty((T, 2), dtype=np.int64)
+    for t in range(T):
+        lo, hi = bounds[t], bounds[t + 1]
+        mid = (lo + hi) // 2
+        s, e = lo, hi
+        for r in range(recv[t], recv[t + 1]):
+            i = rows[r]
+            if i < mid:
+                s = max(s, i + 1)
+            else:
+                e = min(e, i)
+        se[t, 0] = s
+        se[t, 1] = e
+    return se
 
 
 @numba.njit(cache=True)
@@ -760,7 +858,7 @@ def _receivers(start, nbr, bounds, n):
 
 
 @numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
-def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
+def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads, block):
     """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
     one parallel region for phases 1 and 2 of the strips, one for phase 3."""
     use_vel = damping or friction
@@ -771,9 +869,10 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
         bounds[t] = (t * n) // T
-    res = np.zeros((T, 8))  # per strip: the results of its phases
+    res = np.zeros((T, 16))  # per strip: the results of its phases
     kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
     recv, rows = _receivers(k.start, nbr, bounds, n)
+    se = _split(bounds, recv, rows)
     lim2 = (0.5 * p.skin) ** 2
     n_builds = 0
     worst = 0.0
@@ -788,30 +887,36 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
             n_builds += 1
             kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
             recv, rows = _receivers(k.start, nbr, bounds, n)
+            se = _split(bounds, recv, rows)
         if step == 0 and use_vel:
             _copy_velocities(k, vp, wp, n, rotation)
         drift = step < nsteps
         for t in numba.prange(T):
-            st, bi, bj, wv = _strip_forces(k, p, nbr, row_of, cl, k.start[bounds[t]],
-                                           k.start[bounds[t + 1]], kap, vp, wp, forces[t],
-                                           friction, rotation, damping)
-            res[t, 0], res[t, 1], res[t, 2], res[t, 3] = st, bi, bj, wv
+            a0, a1, a2, a3, a4, a5, a6, a7 = _strip_forces(
+                k, f, p, nbr, row_of, cl, kap, vp, wp, forces, marks, t, bounds[t], se[t, 0],
+                se[t, 1], bounds[t + 1], h, drift, use_vel, friction, rotation, damping, block)
+            res[t, 0], res[t, 1], res[t, 2], res[t, 3] = a0, a1, a2, a3
+            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = a4, a5, a6, a7
         for t in numba.prange(T):
             # (a strip's rows get shares from rows of their own and earlier strips only)
-            d2, mb, mw, kb = _strip_finish(k, p, t, bounds[t], bounds[t + 1], forces, recv,
-                                           rows, vp, wp, marks, h, drift, use_vel, rotation)
-            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = d2, mb, mw, kb
-        # strips in row order: the first failure of each check is the serial kernel's
+            b0, b1, b2, b3, b4, b5, b6, b7 = _strip_finish(
+                f, p, t, bounds[t], se[t, 0], se[t, 1], bounds[t + 1], forces, recv, rows,
+                marks, h, drift, use_vel, rotation)
+            res[t, 8], res[t, 9], res[t, 10], res[t, 11] = b0, b1, b2, b3
+            res[t, 12], res[t, 13], res[t, 14], res[t, 15] = b4, b5, b6, b7
+        # strips in row order, and in a strip its first rows, the middle (res[t, 4:8])
+        # and its last rows: the first failure of each check is the serial kernel's
         st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
         for t in range(T):
             worst = max(worst, res[t, 3])
-            d2max = max(d2max, res[t, 4])
             if st == OK and res[t, 0] != OK:
                 st, bi, bj = int(res[t, 0]), int(res[t, 1]), int(res[t, 2])
-            if mbad < 0 and res[t, 5] >= 0:
-                mbad, mwhy = int(res[t, 5]), int(res[t, 6])
-            if kbad < 0 and res[t, 7] >= 0:
-                kbad = int(res[t, 7])
+            for q in (8, 4, 12):
+                d2max = max(d2max, res[t, q])
+                if mbad < 0 and res[t, q + 1] >= 0:
+                    mbad, mwhy = int(res[t, q + 1]), int(res[t, q + 2])
+                if kbad < 0 and res[t, q + 3] >= 0:
+                    kbad = int(res[t, q + 3])
         status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
         if status != OK:
             break
@@ -822,7 +927,8 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
 
 
 @lru_cache(maxsize=None)
-def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1):
+def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1,
+                 block: int = 4096):
     """The compiled multi-step integrator for one choice of terms and threads.
 
     ``advance(k, p, nbr, built, nsteps)`` advances the :class:`Kernel` record ``k``
@@ -835,10 +941,13 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     Returns ``(status, steps_done, n_builds, nbr, max_disp, bad_i, bad_j, worst)``
     (worst: the largest compression / smaller radius seen; bad_i, bad_j rows of ``k``);
     on failure the arrays hold the failed step and the caller discards them.
-    ``threads >= 2`` compiles the parallel kernel (see the module docstring).
+    ``threads >= 2`` compiles the parallel kernel (see the module docstring), whose
+    strips step ``block`` rows at a time (:func:`_sweep`; any block gives the same bits).
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
-    threads = int(threads)
+    threads, block = int(threads), int(block)
+    if block < 1:
+        raise ValueError(f"block = {block} is invalid: must be an integer >= 1")
     # (compiled closures with the flags as constants: called from Python with plain bools,
     # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
@@ -851,6 +960,6 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     @numba.njit(**_JIT, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
         return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
-                                 threads)
+                                 threads, block)
 
     return advance_parallel
