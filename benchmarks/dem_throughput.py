@@ -26,7 +26,7 @@ the same number of steps at the same dt:
 
 Threads use numba's default threading layer (OpenMP here; ``NUMBA_THREADING_LAYER``
 overrides it, and the layer used is in the JSON). Measured on an idle machine at
-N = 64 000: OpenMP 1.5-2.1x over serial (session 11), workqueue 1.0x (session 3: its
+N = 64 000: OpenMP 1.8-2.1x over serial, at 10^6 1.9-2.3x (session 12), workqueue 1.0x (session 3: its
 threads sleep between the two parallel regions of every step and take longer to wake
 than the region lasts). Under
 load OpenMP's spin-waiting costs CPU time, so the CPU time of the threaded run against

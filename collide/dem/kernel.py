@@ -99,7 +99,7 @@ block (:func:`_sweep`): two threads share the memory bus, and a block's arrays a
 in the cache for its phase 3 (1.14-1.17x on 2 threads at N = 10^6, 1.02x at 64 000;
 4096 rows a block, 1.5-2.5 % faster than 1024). In a second region each strip moves into
 ``forces[t]`` what earlier strips u < t added to its listed rows and finishes those rows.
-(The serial kernel keeps its three whole sweeps: fused, it ran 0.96-0.97x at N = 1000
+(The serial kernel keeps its three whole sweeps: fused, it ran 0.94-0.98x at N = 1000
 and 1.03x at 10^6; docs/measured/issue11/s12/.)
 No races; the result is bit-identical from run to run for a fixed thread count, and
 to the serial kernel except at rounding for spheres with partners in two strips.
