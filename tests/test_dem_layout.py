@@ -237,7 +237,7 @@ def test_blocks_of_a_strip_change_no_bit(flowing, threads, block):
     runs = []
     for b in (block, 1 << 30):
         k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
-        out = K.make_advance(*S._flags(s), threads, b)(k, p, nbr, built, 2000)
+        out = K.make_advance(*S._flags(s), threads)(k, p._replace(block=b), nbr, built, 2000)
         runs.append((out[:3], k, nbr))
     assert runs[0][0] == runs[1][0] and runs[0][0][0] == K.OK and runs[0][0][2] >= 2
     for name, a, b in zip(K.Kernel._fields, runs[0][1], runs[1][1]):
@@ -250,11 +250,16 @@ def test_blocks_of_a_strip_change_no_bit(flowing, threads, block):
     assert ((se[:, 1] - se[:, 0]) >= 3 * block).all()
 
 
-def test_block_must_be_positive():
+@pytest.mark.parametrize("block", [0, -4])
+def test_block_must_be_positive(flowing, block):
     from collide.dem import kernel as K
+    from collide.dem import simulate as S
 
-    with pytest.raises(ValueError, match="block = 0 is invalid: must be an integer >= 1"):
-        K.make_advance(True, True, True, 2, 0)
+    s, dt = flowing
+    k, nbr, built = S._kernel(s, S.Arrays.of(s), initial_state(s))
+    with pytest.raises(ValueError, match="Params.block is invalid: must be an integer >= 1"):
+        K.make_advance(*S._flags(s), 2)(k, S.params(s, dt)._replace(block=block), nbr, built,
+                                        1)
 
 
 @pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])

@@ -503,9 +503,9 @@ def test_blocks_name_the_first_failing_row(pile, threads, faults, where):
     """Two rows of the last strip fail in the call's first sweep (the faults of the test
     above): one of its fused rows (kernel._split), and one in a later block of 4 fused
     rows or among the strip's last, listed rows, finished in the second parallel region.
-    With blocks of 4 rows and of a whole strip, the threaded kernel reports what the
-    serial kernel reports: a kick that is not finite before a failing move, and the
-    lower row of the two for the same check."""
+    With blocks of 4 rows and of K.BLOCK (a whole strip), the threaded kernel reports
+    what the serial kernel reports: a kick that is not finite before a failing move,
+    and the lower row of the two for the same check."""
     from collide.dem import kernel as K
     from collide.dem import simulate as S
 
@@ -519,12 +519,12 @@ def test_blocks_name_the_first_failing_row(pile, threads, faults, where):
     assert e - lo >= 10 and hi - e >= 2  # (the pile: the last strip has both)
     rows = (lo + 1, lo + 9) if where == "later block" else (lo + 1, hi - 1)
     outs = []
-    for T, block in ((1, 4096), (threads, 4), (threads, 4096)):
+    for T, block in ((1, K.BLOCK), (threads, 4), (threads, K.BLOCK)):
         k, nbr, built = S._kernel(s, S.Arrays.of(s), st)
         for r, fault in zip(rows, faults):
             assert np.hypot(*(k.acc[r] - [p.gx, p.gy])) > 1.0  # r is in contact
             k.inv_m[r] = np.inf if fault == "kick" else 1e12 * k.inv_m[r]
-        out = K.make_advance(*S._flags(s), T, block)(k, p, nbr, built, 5)
+        out = K.make_advance(*S._flags(s), T)(k, p._replace(block=block), nbr, built, 5)
         outs.append((out[0], out[1], out[2], out[5], out[6]))
     first = rows[faults.index("kick")] if "kick" in faults else rows[0]
     want = (K.NOT_FINITE, 1, 0, first, -1) if "kick" in faults else (K.TUNNEL, 2, 0, first, -1)

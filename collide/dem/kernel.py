@@ -97,7 +97,7 @@ period wraps) are found at each build (:func:`_receivers`). All other rows of a 
 (:func:`_split`) get phase 3 in the same region, fused with phases 1 and 2 block by
 block (:func:`_sweep`): two threads share the memory bus, and a block's arrays are still
 in the cache for its phase 3 (1.14-1.17x on 2 threads at N = 10^6, 1.02x at 64 000;
-4096 rows a block, 1.5-2.5 % faster than 1024). In a second region each strip moves into
+:data:`BLOCK` rows a block, 1.5-2.5 % faster than 1024). In a second region each strip moves into
 ``forces[t]`` what earlier strips u < t added to its listed rows and finishes those rows.
 (The serial kernel keeps its three whole sweeps: fused, it ran 0.94-0.98x at N = 1000
 and 1.03x at 10^6; docs/measured/issue11/s12/.)
@@ -119,10 +119,13 @@ from .. import contact
 from .neighbours import build_list
 from .space import periodic_dx
 
-__all__ = ["Params", "Kernel", "make_advance", "OK", "OVERLAP", "NOT_FINITE", "TUNNEL",
+__all__ = ["Params", "Kernel", "make_advance", "BLOCK", "OK", "OVERLAP", "NOT_FINITE", "TUNNEL",
            "BELOW_BASE", "STATUS"]
 
 OK, OVERLAP, NOT_FINITE, TUNNEL, BELOW_BASE = 0, 1, 2, 3, 4
+#: rows a block of a threaded strip's step (:func:`_sweep`): about 1 MB of its arrays and
+#: list entries (docs/measured/issue11/s12/: 1024 rows ran 0.97-0.985x)
+BLOCK = 4096
 STATUS = {OK: "ok", OVERLAP: "overlap", NOT_FINITE: "not finite",
           TUNNEL: "tunnelling", BELOW_BASE: "below the base"}
 
@@ -144,6 +147,7 @@ class Params(NamedTuple):
     max_overlap: float  # largest compression / smaller radius; also the largest move / R
     max_rows: int       # cap on cell rows
     y_floor: float      # lowest base centre [m] (-inf: no base)
+    block: int          # rows a block of a threaded strip's step (:func:`_sweep`; >= 1)
 
 
 class Kernel(NamedTuple):
@@ -858,13 +862,16 @@ def _receivers(start, nbr, bounds, n):
 
 
 @numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
-def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads, block):
+def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
     """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
     one parallel region for phases 1 and 2 of the strips, one for phase 3."""
     use_vel = damping or friction
     n = p.n
     h = 0.5 * p.dt if nsteps > 0 else 0.0
     T = threads
+    block = p.block
+    if block < 1:  # (a range with a step < 1 would finish no fused row)
+        raise ValueError("Params.block is invalid: must be an integer >= 1")
     vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], T, nbr.size)
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
@@ -927,8 +934,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
 
 
 @lru_cache(maxsize=None)
-def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1,
-                 block: int = 4096):
+def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1):
     """The compiled multi-step integrator for one choice of terms and threads.
 
     ``advance(k, p, nbr, built, nsteps)`` advances the :class:`Kernel` record ``k``
@@ -942,12 +948,10 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     (worst: the largest compression / smaller radius seen; bad_i, bad_j rows of ``k``);
     on failure the arrays hold the failed step and the caller discards them.
     ``threads >= 2`` compiles the parallel kernel (see the module docstring), whose
-    strips step ``block`` rows at a time (:func:`_sweep`; any block gives the same bits).
+    strips step ``p.block`` rows at a time (:func:`_sweep`; any block gives the same bits).
     """
     friction, rotation, damping = bool(friction), bool(rotation), bool(damping)
-    threads, block = int(threads), int(block)
-    if block < 1:
-        raise ValueError(f"block = {block} is invalid: must be an integer >= 1")
+    threads = int(threads)
     # (compiled closures with the flags as constants: called from Python with plain bools,
     # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
@@ -960,6 +964,6 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     @numba.njit(**_JIT, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
         return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
-                                 threads, block)
+                                 threads)
 
     return advance_parallel

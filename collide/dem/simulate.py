@@ -15,7 +15,8 @@ import numpy as np
 from .. import _validate as check
 from .. import contact
 from ..errors import InputError, SimulationError
-from .kernel import BELOW_BASE, OK, OVERLAP, STATUS, TUNNEL, Kernel, Params, make_advance
+from .kernel import (BELOW_BASE, BLOCK, OK, OVERLAP, STATUS, TUNNEL, Kernel, Params,
+                     make_advance)
 from .neighbours import min_length
 from .scene import Scene
 
@@ -198,7 +199,7 @@ def params(scene: Scene, dt: float) -> Params:
                   max_overlap=float(scene.max_overlap),
                   max_rows=4 * (scene.n + scene.n_base) + 16,
                   y_floor=float(scene.base_positions[:, 1].min()) if scene.n_base
-                  else -np.inf)
+                  else -np.inf, block=BLOCK)
 
 
 def _kernel(scene, arrays, state, capacity=None):
