@@ -194,11 +194,8 @@ EQUIVALENT = {
     "m7066af": "_pairs' initial bad_i = -1 -> 1: _pairs sets bad_i together with status "
                "OVERLAP, and its callers (_outcome, the strips' merge) read bad_i only when "
                "the status is not OK",
-    # session 12 (threads fuse the phases block by block: a new draw of kernel mutants)
-    "mddb972": "_advance_serial's initial done = 0 -> 1: the stepping loop runs at least once "
-               "for every nsteps >= 0 (range(0, 1) or range(1, nsteps + 1)) and sets done "
-               "from _outcome; the initial value only gives numba a type",
-    "m7608b0": "the threaded merge's initial bj = -1 -> 1: bj is set together with st from a "
+    # session 12 (threads fuse the phases block by block; then Params.block: new draws)
+    "m21061b": "the threaded merge's initial bj = -1 -> 1: bj is set together with st from a "
                "strip whose status is not OK, and _outcome reads it only then (as m7066af)",
 }
 
