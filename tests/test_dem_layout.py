@@ -252,14 +252,20 @@ def test_blocks_of_a_strip_change_no_bit(flowing, threads, block):
 
 @pytest.mark.parametrize("block", [0, -4])
 def test_block_must_be_positive(flowing, block):
+    """A block below 1 would finish no fused row: refused, naming the value and the range,
+    and the arrays are left as they were."""
     from collide.dem import kernel as K
     from collide.dem import simulate as S
 
     s, dt = flowing
     k, nbr, built = S._kernel(s, S.Arrays.of(s), initial_state(s))
-    with pytest.raises(ValueError, match="Params.block is invalid: must be an integer >= 1"):
-        K.make_advance(*S._flags(s), 2)(k, S.params(s, dt)._replace(block=block), nbr, built,
-                                        1)
+    before = [a.copy() for a in k]
+    p = S.params(s, dt)._replace(block=block)
+    with pytest.raises(ValueError, match=f"Params.block = {block} is invalid: must be an "
+                                         "integer >= 1"):
+        K.make_advance(*S._flags(s), 2)(k, p, nbr, built, 1)
+    for name, a, b in zip(K.Kernel._fields, k, before):
+        np.testing.assert_array_equal(a, b, err_msg=name)
 
 
 @pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])

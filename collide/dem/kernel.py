@@ -871,7 +871,7 @@ def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, thr
     T = threads
     block = p.block
     if block < 1:  # (a range with a step < 1 would finish no fused row)
-        raise ValueError("Params.block is invalid: must be an integer >= 1")
+        raise ValueError("Params.block = " + str(block) + " is invalid: must be an integer >= 1")
     vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], T, nbr.size)
     bounds = np.empty(T + 1, dtype=np.int64)
     for t in range(T + 1):
