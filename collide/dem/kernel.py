@@ -116,6 +116,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from .. import contact
+from .arrays import empty, flat, zeros
 from .neighbours import build_list
 from .space import periodic_dx
 
@@ -173,16 +174,24 @@ class Kernel(NamedTuple):
 
 
 # Compile time. numba's IR inlining (inline="always") copies a callee's IR into every
-# call site and types it there; LLVM's inliner, which runs when a function is linked with
-# the compiled code of its callees, does not. So the three phases and the parts run once
-# per call or build (drift, rebuild, the per-entry arrays) are separate njit functions
-# without a CPython wrapper (:data:`_INNER`: only compiled code calls them), the small
-# helpers inside them are inlined by numba, and the serial stepping loop is inlined by
-# numba into the closure of :func:`make_advance`, whose flags are constants there. LLVM
-# then inlines every callee into that one function and removes the unused terms. Against
-# the phases inlined by numba and the flags passed as literals (numba.literally): 0.82x
-# the cold compile of the default scene's first step (8 rounds), 1.04x the step at
-# N = 1000 (200 rounds), the same results bit for bit (docs/measured/issue11/s9/).
+# call site and types it there, and each copied argument that holds arrays is reference
+# counted array by array (a record of 13 arrays: some 300 instructions a copy); LLVM's
+# inliner, which runs when a function is linked with the compiled code of its callees,
+# does neither. So the three phases and the parts run once per call or build (drift,
+# rebuild, the per-entry arrays) are separate njit functions without a CPython wrapper
+# (:data:`_INNER`: only compiled code calls them), given the arrays they use rather than
+# whole records where that is a few; the small helpers inside them are inlined by numba;
+# the stepping loops are the bodies of the closures of :func:`make_advance`, whose flags
+# are constants there; and the serial path's arrays come from :mod:`collide.dem.arrays`
+# (numba's np.empty and np.zeros compile a function per signature). LLVM then inlines
+# every callee into the closure and removes the unused terms. Against the phases inlined
+# by numba and the flags passed as literals (numba.literally): 0.82x the cold compile of
+# the default scene's first step (docs/measured/issue11/s9/); the loops in the closures,
+# the allocations and views and the shorter argument lists: 0.76x again
+# (docs/measured/issue11/s13/). The same results bit for bit. (The threaded closure keeps
+# numpy's allocations and writes the call's first drift out as the serial one does: in
+# one-process A/Bs other spellings of the same code ran 3-8 % slower, from LLVM's code
+# layout alone.)
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
@@ -204,7 +213,7 @@ _INNER = dict(_JIT, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _fma(typingctx, a, b, c):
     """a * b + c rounded once (LLVM's fma, which is never split into a multiply and an add).
 
-    The kicks, drifts, predictions and accelerations of :func:`_finish` and :func:`_move`
+    The kicks, drifts, predictions and accelerations of :func:`_kick` and :func:`_move`
     are written with it. With "contract" alone, LLVM fuses a multiply and an add only
     where the product has one use: inside a call the two half kicks share h a (one
     product, two adds, not fused), at a call's end and the next call's start they do not
@@ -267,12 +276,10 @@ class _Rows(NamedTuple):
 
 
 @numba.njit(inline="always")
-def _rows(k, lo, hi, vp, wp):
-    """The :class:`_Rows` of rows lo..hi-1."""
-    return _Rows(k.pos[lo:hi].reshape(-1), k.vel[lo:hi].reshape(-1), k.spin[lo:hi],
-                 k.acc[lo:hi].reshape(-1), k.ang[lo:hi], k.accp[lo:hi].reshape(-1),
-                 k.angp[lo:hi], k.radii[lo:hi], k.inv_m[lo:hi], k.inv_I[lo:hi],
-                 k.ref[lo:hi].reshape(-1), vp[lo:hi].reshape(-1), wp[lo:hi])
+def _rows(k, vp, wp, n):
+    """The :class:`_Rows` of the n mobile rows."""
+    return _Rows(flat(k.pos[:n]), flat(k.vel), k.spin, flat(k.acc), k.ang, flat(k.accp),
+                 k.angp, k.radii[:n], k.inv_m, k.inv_I, flat(k.ref), flat(vp[:n]), wp[:n])
 
 
 # flat offsets, unsigned (so that numba drops the wraparound of negative indices)
@@ -305,13 +312,11 @@ def _float(typingctx, b):
 
 
 @numba.njit(inline="always")
-def _finish(f, p, i, fx, fy, ti, h, drift, use_vel, rotation):
+def _kick(f, p, i, fx, fy, ti, h, rotation):
     """Row i of the :class:`_Rows` f (i unsigned), its total force (fx, fy) and torque ti
-    known: the second kick of this step, then (if ``drift``) :func:`_move` into the
-    next. ``h = 0`` sets the accelerations only (the initial state).
-
-    Returns (squared move since the list was built, the move's status: OK, TUNNEL,
-    NOT_FINITE or BELOW_BASE, whether the kicked velocity or spin is not finite)."""
+    known: the second kick of this step (``h = 0``: the accelerations only, the initial
+    state). Returns (a0, a1, al, vx, vy, w, whether the kicked velocity or spin is not
+    finite); nothing is stored."""
     x0 = _U2 * i
     x1 = x0 + _U1
     a0 = _fma(fx, f.inv_m[i], p.gx)
@@ -323,20 +328,7 @@ def _finish(f, p, i, fx, fy, ti, h, drift, use_vel, rotation):
     if rotation:
         al = ti * f.inv_I[i]
         w = _fma(h, al, f.spin[i])
-    kick_bad = not (abs(vx) + abs(vy) + abs(w) < np.inf)
-    if not drift:
-        # the end of a call: only here are acc and ang stored (inside a call they
-        # live in accp and angp, so a step writes 24 bytes less per sphere)
-        f.acc[x0] = a0
-        f.acc[x1] = a1
-        f.vel[x0] = vx
-        f.vel[x1] = vy
-        if rotation:
-            f.ang[i] = al
-            f.spin[i] = w
-        return 0.0, OK, kick_bad
-    d2, why = _move(f, p, i, vx, vy, w, a0, a1, al, h, use_vel, rotation)
-    return d2, why, kick_bad
+    return a0, a1, al, vx, vy, w, not (abs(vx) + abs(vy) + abs(w) < np.inf)
 
 
 @numba.njit(inline="always")
@@ -400,7 +392,7 @@ def _drift(f, p, h, use_vel, rotation):
 
 
 @numba.njit(**_INNER)
-def _entries(k, p, nbr, row_of, cl):
+def _entries(pos, radii, start, p, nbr, row_of, cl):
     """Per list entry, at each build or call: ``kap[m, 0]``, the Hertz prefactor kappa
     (eq. 2) of the pair (computed here instead of at each contact and step: +10 % at
     N = 1000), ``kap[m, 1]``, the periodic shift of x_j - x_i to the pair's minimum image
@@ -413,15 +405,15 @@ def _entries(k, p, nbr, row_of, cl):
     unique while it can touch (the per-step :func:`periodic_dx` it replaces gave the same
     bits: 1.05x at N = 1000)."""
     if row_of.size < nbr.size:
-        row_of = np.empty(nbr.size, dtype=row_of.dtype)
-        cl = np.empty(nbr.size, dtype=cl.dtype)
-    kap = np.empty((nbr.size, 2))
+        row_of = empty(nbr.size, np.int32)
+        cl = empty(nbr.size, np.int32)
+    kap = empty((nbr.size, 2), np.float64)
     for i in range(p.n):
-        ri = k.radii[i]
-        for m in range(k.start[i], k.start[i + 1]):
+        ri = radii[i]
+        for m in range(start[i], start[i + 1]):
             j = nbr[m]
-            kap[m, 0] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, k.radii[j]))
-            dx = k.pos[j, 0] - k.pos[i, 0]
+            kap[m, 0] = _hertz_kappa(p.Y, p.nu, p.Y, p.nu, _effective_radius(ri, radii[j]))
+            dx = pos[j, 0] - pos[i, 0]
             kap[m, 1] = periodic_dx(dx, p.length) - dx
             row_of[m] = i
     return kap, row_of, cl
@@ -437,15 +429,13 @@ def _gap(pos, radii, i, j, shift):
 
 
 @numba.njit(**_INNER)
-def _touching(k, p, nbr, row_of, kap, lo, hi, cl):
+def _touching(pos, radii, nbr, row_of, kap, lo, hi, cl):
     """Phase 1 of a step: the list entries lo..hi-1 whose pairs touch, compacted into
     ``cl[lo:c]`` in list order without a branch. Returns c.
 
     Whether a listed pair touches is the step's least predictable branch (about a
     quarter of the dense chute's listed pairs touch); testing it apart, branch-free,
     leaves the force loop only pairs in contact."""
-    pos = k.pos
-    radii = k.radii
     c = lo
     for m in range(lo, hi):
         i = _row(row_of[m])
@@ -457,7 +447,7 @@ def _touching(k, p, nbr, row_of, kap, lo, hi, cl):
 
 
 @numba.njit(**_INNER)
-def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, damping):
+def _pairs(pos, radii, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, damping):
     """Phase 2: the forces of the touching pairs ``cl[c0:c1]`` (list entries), added
     into ``out`` (N, 3: fx, fy, torque) for row i and its partner j, in list order (a
     base partner's share is dropped).
@@ -467,8 +457,6 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
     compression / smaller radius."""
     use_vel = damping or friction
     n = p.n
-    pos = k.pos
-    radii = k.radii
     status = OK
     worst = 0.0
     bad_i = -1
@@ -539,8 +527,8 @@ def _pairs(k, p, nbr, row_of, cl, c0, c1, kap, vp, wp, out, friction, rotation, 
 @numba.njit(**_INNER)
 def _finish_rows(f, p, out, marks, h, drift, use_vel, rotation):
     """Phase 3: the rows of the :class:`_Rows` f, their forces complete in ``out``
-    (flat, 3 a row: fx, fy, torque; reset to zero here), then :func:`_finish`.
-    ``marks`` (a byte a row) is scratch.
+    (flat, 3 a row: fx, fy, torque; reset to zero here), then :func:`_kick` and (if
+    ``drift``) :func:`_move` into the next step. ``marks`` (a byte a row) is scratch.
 
     Returns (d2max, move_bad, move_status, kick_bad): the largest squared move since
     the build, the first row whose move failed and why, the first whose kick is not
@@ -556,8 +544,18 @@ def _finish_rows(f, p, out, marks, h, drift, use_vel, rotation):
         for r in range(m):
             i = np.uint64(r)
             c = _U3 * i
-            _, _, kb = _finish(f, p, i, out[c], out[c + _U1], out[c + _U2], h, False,
-                               use_vel, rotation)
+            a0, a1, al, vx, vy, w, kb = _kick(f, p, i, out[c], out[c + _U1], out[c + _U2], h,
+                                              rotation)
+            # only here are acc and ang stored (inside a call they live in accp and
+            # angp, so a step writes 24 bytes less per sphere)
+            x0 = _U2 * i
+            f.acc[x0] = a0
+            f.acc[x0 + _U1] = a1
+            f.vel[x0] = vx
+            f.vel[x0 + _U1] = vy
+            if rotation:
+                f.ang[i] = al
+                f.spin[i] = w
             if kb and kbad < 0:
                 kbad = r
         out[:] = 0.0
@@ -567,8 +565,9 @@ def _finish_rows(f, p, out, marks, h, drift, use_vel, rotation):
     for r in range(m):
         i = np.uint64(r)
         c = _U3 * i
-        d2, why, kb = _finish(f, p, i, out[c], out[c + _U1], out[c + _U2], h, True,
-                              use_vel, rotation)
+        a0, a1, al, vx, vy, w, kb = _kick(f, p, i, out[c], out[c + _U1], out[c + _U2], h,
+                                          rotation)
+        d2, why = _move(f, p, i, vx, vy, w, a0, a1, al, h, use_vel, rotation)
         s = why | (_KICK if kb else 0)
         marks[i] = s
         failed |= s
@@ -599,7 +598,7 @@ def _rebuild(k, p, nbr, vp, wp):
                                  nbr, True)
         if count <= nbr.size:
             break
-        nbr = np.empty(int(1.25 * count) + 16, dtype=nbr.dtype)
+        nbr = empty(np.int64(1.25 * count) + 16, np.int32)
     # the list was built for the new order: move every per-sphere array with it
     for a in (k.pos, k.vel, k.acc, k.accp, vp):
         tmp = a[:n].copy()
@@ -619,24 +618,12 @@ def _rebuild(k, p, nbr, vp, wp):
 
 
 @numba.njit(**_INNER)
-def _copy_velocities(k, vp, wp, n, rotation):
+def _copy_velocities(vel, spin, vp, wp, n, rotation):
     for i in range(n):
-        vp[i, 0] = k.vel[i, 0]
-        vp[i, 1] = k.vel[i, 1]
+        vp[i, 0] = vel[i, 0]
+        vp[i, 1] = vel[i, 1]
         if rotation:
-            wp[i] = k.spin[i]
-
-
-@numba.njit(inline="always")
-def _start(f, p, h, nsteps, built, lim2, use_vel, rotation):
-    """The first kick, drift and prediction of a call (from the state's accelerations).
-    Returns (a failing sphere or -1, its status, the largest squared move since the
-    list's build if the list is kept, whether the list must be rebuilt)."""
-    need = not built
-    if nsteps == 0:
-        return -1, OK, 0.0, need
-    d2max, bad, why = _drift(f, p, h, use_vel, rotation)
-    return bad, why, 0.0 if need else d2max, need or d2max > lim2
+            wp[i] = spin[i]
 
 
 @numba.njit(inline="always")
@@ -656,49 +643,8 @@ def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
 def _scratch(N, T, size):
     """The per-call arrays: predicted velocities and spins, the force sums (one
     accumulator per strip), the list's row and touching arrays, and phase 3's marks."""
-    return (np.zeros((N, 2)), np.zeros(N), np.zeros((T, N, 3)),
-            np.empty(size, dtype=np.int32), np.empty(size, dtype=np.int32),
-            np.empty(N, dtype=np.uint8))
-
-
-@numba.njit(inline="always")
-def _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping):
-    """The serial stepping loop (see :func:`make_advance`): the three phases a step."""
-    use_vel = damping or friction
-    n = p.n
-    h = 0.5 * p.dt if nsteps > 0 else 0.0
-    vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], 1, nbr.size)
-    kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-    lim2 = (0.5 * p.skin) ** 2
-    n_builds = 0
-    worst = 0.0
-    f = _rows(k, 0, n, vp, wp)
-    out = forces[0][:n].reshape(-1)  # (phase 3's view of the sums)
-    bad, why, max_disp, need = _start(f, p, h, nsteps, built, lim2, use_vel, rotation)
-    if bad >= 0:
-        return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-    status, bad_i, bad_j, done = OK, -1, -1, 0
-    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
-        # the list is rebuilt before any sphere has moved skin/2
-        if need:
-            nbr = _rebuild(k, p, nbr, vp, wp)
-            n_builds += 1
-            kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-        if step == 0 and use_vel:  # the forces of the given state
-            _copy_velocities(k, vp, wp, n, rotation)
-        c = _touching(k, p, nbr, row_of, kap, 0, k.start[n], cl)
-        st, bi, bj, wv = _pairs(k, p, nbr, row_of, cl, 0, c, kap, vp, wp, forces[0],
-                                friction, rotation, damping)
-        d2max, mbad, mwhy, kbad = _finish_rows(f, p, out, marks, h, step < nsteps, use_vel,
-                                               rotation)
-        worst = max(worst, wv)
-        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
-        if status != OK:
-            break
-        if not need and d2max > max_disp:
-            max_disp = d2max
-        need = d2max > lim2
-    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
+    return (zeros((N, 2), np.float64), zeros(N, np.float64), zeros((T, N, 3), np.float64),
+            empty(size, np.int32), empty(size, np.int32), empty(N, np.uint8))
 
 
 # --- threads ---------------------------------------------------------------------------
@@ -712,9 +658,9 @@ def _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, lo, hi, friction, r
     the two loops are 15-20 % slower)."""
     e0, e1 = k.start[lo], k.start[hi]
     nbr_b, row_b, cl_b, kap_b = nbr[e0:e1], row_of[e0:e1], cl[e0:e1], kap[e0:e1]
-    c = _touching(k, p, nbr_b, row_b, kap_b, 0, e1 - e0, cl_b)
-    return _pairs(k, p, nbr_b, row_b, cl_b, 0, c, kap_b, vp, wp, out, friction, rotation,
-                  damping)
+    c = _touching(k.pos, k.radii, nbr_b, row_b, kap_b, 0, e1 - e0, cl_b)
+    return _pairs(k.pos, k.radii, p, nbr_b, row_b, cl_b, 0, c, kap_b, vp, wp, out, friction,
+                  rotation, damping)
 
 
 @numba.njit(inline="always")
@@ -775,7 +721,7 @@ def _strip_forces(k, f, p, nbr, row_of, cl, kap, vp, wp, forces, marks, t, lo, s
     st, bi, bj, worst = _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, lo, s,
                                         friction, rotation, damping)
     st2, bi2, bj2, w2, d2, mb, mw, kb = _sweep(
-        k, f, p, nbr, row_of, cl, kap, vp, wp, out, out[:p.n].reshape(-1), marks, s, e, h,
+        k, f, p, nbr, row_of, cl, kap, vp, wp, out, flat(out[:p.n]), marks, s, e, h,
         drift, use_vel, friction, rotation, damping, block)
     st3, bi3, bj3, w3 = _entries_forces(k, p, nbr, row_of, cl, kap, vp, wp, out, e, hi,
                                         friction, rotation, damping)
@@ -803,7 +749,7 @@ def _strip_finish(f, p, t, lo, s, e, hi, forces, recv, rows, marks, h, drift, us
             forces[u, i, 0] = 0.0
             forces[u, i, 1] = 0.0
             forces[u, i, 2] = 0.0
-    outf = out[:p.n].reshape(-1)
+    outf = flat(out[:p.n])
     d2a, mba, mwa, kba = _finish_rows(_part(f, lo, s), p, outf[3 * lo:3 * s], marks[lo:s],
                                       h, drift, use_vel, rotation)
     d2b, mbb, mwb, kbb = _finish_rows(_part(f, e, hi), p, outf[3 * e:3 * hi], marks[e:hi],
@@ -820,7 +766,7 @@ def _split(bounds, recv, rows):
     the strip's first columns and, in the last strip, the last, named across the
     period). Returns se."""
     T = bounds.size - 1
-    se = np.empty((T, 2), dtype=np.int64)
+    se = empty((T, 2), np.int64)
     for t in range(T):
         lo, hi = bounds[t], bounds[t + 1]
         mid = (lo + hi) // 2
@@ -842,14 +788,14 @@ def _receivers(start, nbr, bounds, n):
     strips' accumulators), per strip: rows ``rows[recv[t]:recv[t + 1]]`` of strip t,
     ascending. Returns (recv, rows)."""
     T = bounds.size - 1
-    mark = np.zeros(n, dtype=np.bool_)
+    mark = zeros(n, np.bool_)
     for u in range(T):
         for m in range(start[bounds[u]], start[bounds[u + 1]]):
             j = nbr[m]
             if j < n and j >= bounds[u + 1]:
                 mark[j] = True
-    recv = np.zeros(T + 1, dtype=np.int64)
-    rows = np.empty(int(mark.sum()), dtype=np.int64)
+    recv = zeros(T + 1, np.int64)
+    rows = empty(np.int64(mark.sum()), np.int64)
     c = 0
     for t in range(T):
         recv[t] = c
@@ -859,78 +805,6 @@ def _receivers(start, nbr, bounds, n):
                 c += 1
     recv[T] = c
     return recv, rows
-
-
-@numba.njit(inline="always")  # (its prange must be in the parallel=True caller)
-def _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping, threads):
-    """The stepping loop over ``threads`` strips (see :func:`make_advance`): per step
-    one parallel region for phases 1 and 2 of the strips, one for phase 3."""
-    use_vel = damping or friction
-    n = p.n
-    h = 0.5 * p.dt if nsteps > 0 else 0.0
-    T = threads
-    block = p.block
-    if block < 1:  # (a range with a step < 1 would finish no fused row)
-        raise ValueError("Params.block = " + str(block) + " is invalid: must be an integer >= 1")
-    vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], T, nbr.size)
-    bounds = np.empty(T + 1, dtype=np.int64)
-    for t in range(T + 1):
-        bounds[t] = (t * n) // T
-    res = np.zeros((T, 16))  # per strip: the results of its phases
-    kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-    recv, rows = _receivers(k.start, nbr, bounds, n)
-    se = _split(bounds, recv, rows)
-    lim2 = (0.5 * p.skin) ** 2
-    n_builds = 0
-    worst = 0.0
-    f = _rows(k, 0, n, vp, wp)
-    bad, why, max_disp, need = _start(f, p, h, nsteps, built, lim2, use_vel, rotation)
-    if bad >= 0:
-        return why, 1, 0, nbr, 0.0, bad, -1, 0.0
-    status, bad_i, bad_j, done = OK, -1, -1, 0
-    for step in range(1 if nsteps > 0 else 0, nsteps + 1):
-        if need:
-            nbr = _rebuild(k, p, nbr, vp, wp)
-            n_builds += 1
-            kap, row_of, cl = _entries(k, p, nbr, row_of, cl)
-            recv, rows = _receivers(k.start, nbr, bounds, n)
-            se = _split(bounds, recv, rows)
-        if step == 0 and use_vel:
-            _copy_velocities(k, vp, wp, n, rotation)
-        drift = step < nsteps
-        for t in numba.prange(T):
-            a0, a1, a2, a3, a4, a5, a6, a7 = _strip_forces(
-                k, f, p, nbr, row_of, cl, kap, vp, wp, forces, marks, t, bounds[t], se[t, 0],
-                se[t, 1], bounds[t + 1], h, drift, use_vel, friction, rotation, damping, block)
-            res[t, 0], res[t, 1], res[t, 2], res[t, 3] = a0, a1, a2, a3
-            res[t, 4], res[t, 5], res[t, 6], res[t, 7] = a4, a5, a6, a7
-        for t in numba.prange(T):
-            # (a strip's rows get shares from rows of their own and earlier strips only)
-            b0, b1, b2, b3, b4, b5, b6, b7 = _strip_finish(
-                f, p, t, bounds[t], se[t, 0], se[t, 1], bounds[t + 1], forces, recv, rows,
-                marks, h, drift, use_vel, rotation)
-            res[t, 8], res[t, 9], res[t, 10], res[t, 11] = b0, b1, b2, b3
-            res[t, 12], res[t, 13], res[t, 14], res[t, 15] = b4, b5, b6, b7
-        # strips in row order, and in a strip its first rows, the middle (res[t, 4:8])
-        # and its last rows: the first failure of each check is the serial kernel's
-        st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
-        for t in range(T):
-            worst = max(worst, res[t, 3])
-            if st == OK and res[t, 0] != OK:
-                st, bi, bj = int(res[t, 0]), int(res[t, 1]), int(res[t, 2])
-            for q in (8, 4, 12):
-                d2max = max(d2max, res[t, q])
-                if mbad < 0 and res[t, q + 1] >= 0:
-                    mbad, mwhy = int(res[t, q + 1]), int(res[t, q + 2])
-                if kbad < 0 and res[t, q + 3] >= 0:
-                    kbad = int(res[t, q + 3])
-        status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
-        if status != OK:
-            break
-        if not need and d2max > max_disp:
-            max_disp = d2max
-        need = d2max > lim2
-    return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
 
 @lru_cache(maxsize=None)
@@ -957,13 +831,135 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     if threads <= 1:
         @numba.njit(**_JIT)
         def advance_serial(k, p, nbr, built, nsteps):
-            return _advance_serial(k, p, nbr, built, nsteps, friction, rotation, damping)
+            """The serial stepping loop: the three phases a step."""
+            use_vel = damping or friction
+            n = p.n
+            h = 0.5 * p.dt if nsteps > 0 else 0.0
+            vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], 1, nbr.size)
+            kap, row_of, cl = _entries(k.pos, k.radii, k.start, p, nbr, row_of, cl)
+            lim2 = (0.5 * p.skin) ** 2
+            n_builds = 0
+            worst = 0.0
+            f = _rows(k, vp, wp, n)
+            out = flat(forces[0][:n])  # (phase 3's view of the sums)
+            # the first kick, drift and prediction (from the state's accelerations)
+            need = not built
+            max_disp = 0.0
+            bad, why = -1, OK
+            if nsteps > 0:
+                d2max, bad, why = _drift(f, p, h, use_vel, rotation)
+                if not need:
+                    max_disp = d2max
+                    need = d2max > lim2
+            if bad >= 0:
+                return why, 1, 0, nbr, 0.0, bad, -1, 0.0
+            status, bad_i, bad_j, done = OK, -1, -1, 0
+            for step in range(1 if nsteps > 0 else 0, nsteps + 1):
+                # the list is rebuilt before any sphere has moved skin/2
+                if need:
+                    nbr = _rebuild(k, p, nbr, vp, wp)
+                    n_builds += 1
+                    kap, row_of, cl = _entries(k.pos, k.radii, k.start, p, nbr, row_of, cl)
+                if step == 0 and use_vel:  # the forces of the given state
+                    _copy_velocities(k.vel, k.spin, vp, wp, n, rotation)
+                c = _touching(k.pos, k.radii, nbr, row_of, kap, 0, k.start[n], cl)
+                st, bi, bj, wv = _pairs(k.pos, k.radii, p, nbr, row_of, cl, 0, c, kap, vp, wp,
+                                        forces[0], friction, rotation, damping)
+                d2max, mbad, mwhy, kbad = _finish_rows(f, p, out, marks, h, step < nsteps, use_vel,
+                                                       rotation)
+                worst = wv if wv > worst else worst
+                status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
+                if status != OK:
+                    break
+                if not need and d2max > max_disp:
+                    max_disp = d2max
+                need = d2max > lim2
+            return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
         return advance_serial
 
     @numba.njit(**_JIT, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
-        return _advance_parallel(k, p, nbr, built, nsteps, friction, rotation, damping,
-                                 threads)
+        """The stepping loop over ``threads`` strips: per step one parallel region for
+        phases 1 and 2 of the strips (and phase 3 of their unlisted rows), one for the
+        phase 3 of the rest."""
+        use_vel = damping or friction
+        n = p.n
+        h = 0.5 * p.dt if nsteps > 0 else 0.0
+        T = threads
+        block = p.block
+        if block < 1:  # (a range with a step < 1 would finish no fused row)
+            raise ValueError("Params.block = " + str(block)
+                             + " is invalid: must be an integer >= 1")
+        N = k.pos.shape[0]
+        vp, wp, forces = np.zeros((N, 2)), np.zeros(N), np.zeros((T, N, 3))
+        row_of, cl = np.empty(nbr.size, dtype=np.int32), np.empty(nbr.size, dtype=np.int32)
+        marks = np.empty(N, dtype=np.uint8)
+        bounds = empty(T + 1, np.int64)
+        for t in range(T + 1):
+            bounds[t] = (t * n) // T
+        res = zeros((T, 16), np.float64)  # per strip: the results of its phases
+        kap, row_of, cl = _entries(k.pos, k.radii, k.start, p, nbr, row_of, cl)
+        recv, rows = _receivers(k.start, nbr, bounds, n)
+        se = _split(bounds, recv, rows)
+        lim2 = (0.5 * p.skin) ** 2
+        n_builds = 0
+        worst = 0.0
+        f = _rows(k, vp, wp, n)
+        # the first kick, drift and prediction (from the state's accelerations)
+        need = not built
+        max_disp = 0.0
+        bad, why = -1, OK
+        if nsteps > 0:
+            d2max, bad, why = _drift(f, p, h, use_vel, rotation)
+            if not need:
+                max_disp = d2max
+                need = d2max > lim2
+        if bad >= 0:
+            return why, 1, 0, nbr, 0.0, bad, -1, 0.0
+        status, bad_i, bad_j, done = OK, -1, -1, 0
+        for step in range(1 if nsteps > 0 else 0, nsteps + 1):
+            if need:
+                nbr = _rebuild(k, p, nbr, vp, wp)
+                n_builds += 1
+                kap, row_of, cl = _entries(k.pos, k.radii, k.start, p, nbr, row_of, cl)
+                recv, rows = _receivers(k.start, nbr, bounds, n)
+                se = _split(bounds, recv, rows)
+            if step == 0 and use_vel:
+                _copy_velocities(k.vel, k.spin, vp, wp, n, rotation)
+            drift = step < nsteps
+            for t in numba.prange(T):
+                a0, a1, a2, a3, a4, a5, a6, a7 = _strip_forces(
+                    k, f, p, nbr, row_of, cl, kap, vp, wp, forces, marks, t, bounds[t], se[t, 0],
+                    se[t, 1], bounds[t + 1], h, drift, use_vel, friction, rotation, damping, block)
+                res[t, 0], res[t, 1], res[t, 2], res[t, 3] = a0, a1, a2, a3
+                res[t, 4], res[t, 5], res[t, 6], res[t, 7] = a4, a5, a6, a7
+            for t in numba.prange(T):
+                # (a strip's rows get shares from rows of their own and earlier strips only)
+                b0, b1, b2, b3, b4, b5, b6, b7 = _strip_finish(
+                    f, p, t, bounds[t], se[t, 0], se[t, 1], bounds[t + 1], forces, recv, rows,
+                    marks, h, drift, use_vel, rotation)
+                res[t, 8], res[t, 9], res[t, 10], res[t, 11] = b0, b1, b2, b3
+                res[t, 12], res[t, 13], res[t, 14], res[t, 15] = b4, b5, b6, b7
+            # strips in row order, and in a strip its first rows, the middle (res[t, 4:8])
+            # and its last rows: the first failure of each check is the serial kernel's
+            st, bi, bj, d2max, mbad, mwhy, kbad = OK, -1, -1, 0.0, -1, OK, -1
+            for t in range(T):
+                worst = max(worst, res[t, 3])
+                if st == OK and res[t, 0] != OK:
+                    st, bi, bj = int(res[t, 0]), int(res[t, 1]), int(res[t, 2])
+                for q in (8, 4, 12):
+                    d2max = max(d2max, res[t, q])
+                    if mbad < 0 and res[t, q + 1] >= 0:
+                        mbad, mwhy = int(res[t, q + 1]), int(res[t, q + 2])
+                    if kbad < 0 and res[t, q + 3] >= 0:
+                        kbad = int(res[t, q + 3])
+            status, bad_i, bad_j, done = _outcome(step, st, bi, bj, kbad, mbad, mwhy)
+            if status != OK:
+                break
+            if not need and d2max > max_disp:
+                max_disp = d2max
+            need = d2max > lim2
+        return status, done, n_builds, nbr, np.sqrt(max_disp), bad_i, bad_j, worst
 
     return advance_parallel

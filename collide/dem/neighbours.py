@@ -28,6 +28,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .arrays import empty, zeros
 from .space import periodic_dx, wrap_x
 
 __all__ = ["build_cells", "build_list", "build_verlet", "min_length"]
@@ -36,6 +37,13 @@ __all__ = ["build_cells", "build_list", "build_verlet", "min_length"]
 def min_length(radii_max: float, skin: float) -> float:
     """Shortest period for which the minimum image of every listed pair is unique [m]."""
     return 2.0 * (2.0 * radii_max + skin)
+
+
+@numba.njit(inline="always")
+def _cell(u, nc):
+    """The cell of the coordinate u in cells (u >= 0), at most nc - 1."""
+    c = np.int64(u)
+    return c if c < nc - 1 else nc - 1
 
 
 @numba.njit(cache=True)
@@ -65,7 +73,8 @@ def build_cells(pos, length, cell_min, max_rows):
     order : ndarray, shape (N,)
     """
     N = pos.shape[0]
-    ncx = max(1, int(length // cell_min))
+    ncx = np.int64(length // cell_min)
+    ncx = ncx if ncx > 1 else 1
     cx = length / ncx
     ymin = pos[0, 1]
     ymax = pos[0, 1]
@@ -76,20 +85,22 @@ def build_cells(pos, length, cell_min, max_rows):
         if y > ymax:
             ymax = y
     cy = cell_min
-    rows = min(max_rows, max(1, (4 * N + 16) // ncx))
-    ncy = min(int((ymax - ymin) / cy) + 1, rows)
-    cell_of = np.empty(N, dtype=np.int64)
-    counts = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    rows = (4 * N + 16) // ncx
+    rows = max_rows if rows > max_rows else (rows if rows > 1 else 1)
+    ncy = np.int64((ymax - ymin) / cy) + 1
+    ncy = ncy if ncy < rows else rows
+    cell_of = empty(N, np.int64)
+    counts = zeros(ncx * ncy + 1, np.int64)
     for i in range(N):
-        ix = min(int(pos[i, 0] / cx), ncx - 1)
-        iy = min(int((pos[i, 1] - ymin) / cy), ncy - 1)
+        ix = _cell(pos[i, 0] / cx, ncx)
+        iy = _cell((pos[i, 1] - ymin) / cy, ncy)
         c = ix * ncy + iy
         cell_of[i] = c
         counts[c + 1] += 1
     for c in range(ncx * ncy):
         counts[c + 1] += counts[c]
     cell_start = counts.copy()
-    order = np.empty(N, dtype=np.int64)
+    order = empty(N, np.int64)
     for i in range(N):
         c = cell_of[i]
         order[counts[c]] = i
@@ -116,8 +127,12 @@ def build_list(pos, radii, n_mobile, length, skin, max_rows, start, nbr, reorder
         if radii[i] > rmax:
             rmax = radii[i]
     ncx, ncy, ymin, cy, cell_start, order = build_cells(pos, length, 2.0 * rmax + skin, max_rows)
-    perm = np.arange(n_mobile)
-    new = np.arange(N)  # old row -> new row
+    perm = empty(n_mobile, np.int64)
+    new = empty(N, np.int64)  # old row -> new row
+    for i in range(N):
+        new[i] = i
+        if i < n_mobile:
+            perm[i] = i
     if reorder:
         m = 0
         for k in range(N):
@@ -136,11 +151,11 @@ def build_list(pos, radii, n_mobile, length, skin, max_rows, start, nbr, reorder
         x_i = pos[o, 0]
         y_i = pos[o, 1]
         ri = radii[o] + skin
-        ix = min(int(x_i / cx), ncx - 1)
-        iy = min(int((y_i - ymin) / cy), ncy - 1)
+        ix = _cell(x_i / cx, ncx)
+        iy = _cell((y_i - ymin) / cy, ncy)
         for kx in range(span_x):
             col = (ix - 1 + kx) % ncx if ncx >= 3 else kx
-            for ky in range(max(iy - 1, 0), min(iy + 2, ncy)):
+            for ky in range(iy - 1 if iy > 0 else 0, iy + 2 if iy + 2 < ncy else ncy):
                 c = col * ncy + ky
                 for k in range(cell_start[c], cell_start[c + 1]):
                     q = order[k]
