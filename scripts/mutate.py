@@ -131,6 +131,8 @@ HAND = [
 # mutants judged equivalent (no observable behaviour changes) or unreachable, by hand,
 # with the reason; excluded from the kill rate (docs/mutation.md lists them)
 EQUIVALENT = {
+    "m776ae3": "y > ymax -> y >= ymax in build_cells' scan of the spheres' range: on "
+               "equality ymax is set to the value it already has",
     "m7d5029": "solve() pads the batch to a power of two: (n+1).bit_length() only pads more",
     "m2efb56": "_max_rows is a cap on cell rows (4 N + 16): spheres beyond share the last "
                "row, which stays correct; 17 changes nothing observable",

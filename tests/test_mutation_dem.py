@@ -530,3 +530,29 @@ def test_blocks_name_the_first_failing_row(pile, threads, faults, where):
     want = (K.NOT_FINITE, 1, 0, first, -1) if "kick" in faults else (K.TUNNEL, 2, 0, first, -1)
     assert outs[0] == want, outs
     assert outs[1] == outs[0] and outs[2] == outs[0], outs
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_a_pair_drifted_exactly_into_contact_feels_no_force(axis):
+    """Two spheres that a step's drift brings exactly to contact (|r_j - r_i| = R_i + R_j
+    in floating point, dyadic positions and step), approaching fast: at zero compression
+    the force is zero (eqs. 2-3), so the step leaves their velocities and accelerations
+    unchanged. Against ``<=`` in the touching test, which passes the pair to the force
+    loop, where the onset correction for a contact begun at phase 0 gives it a push."""
+    from collide.dem import Scene, advance, initial_state
+    from collide.materials import material
+
+    g, dt = 2.0 ** -10, 2.0 ** -20
+    u = g / (2 * dt)  # each sphere moves g/2 in one step: the gap closes exactly
+    p0, p1 = [2.0, 1.0], [2.0, 1.0]
+    p1[axis] += 0.5 + g
+    v0, v1 = [0.0, 0.0], [0.0, 0.0]
+    v0[axis], v1[axis] = u, -u
+    s = Scene(positions=[p0, p1], radii=[0.25, 0.25], base_positions=np.zeros((0, 2)),
+              base_radii=[], length=4.0, material=material("chute"), mu=0.0, gravity=0.0,
+              velocities=[v0, v1], impact_speed=2 * u, friction=False, rotation=False)
+    st = advance(s, initial_state(s), 1, dt)
+    d = st.positions[1] - st.positions[0]
+    assert d[axis] == 0.5 and d[1 - axis] == 0.0  # exactly in contact
+    assert np.array_equal(st.velocities, s.velocities)
+    assert not st.accelerations.any()
