@@ -189,9 +189,9 @@ class Kernel(NamedTuple):
 # the default scene's first step (docs/measured/issue11/s9/); the loops in the closures,
 # the allocations and views and the shorter argument lists: 0.76x again
 # (docs/measured/issue11/s13/). The same results bit for bit. (The threaded closure keeps
-# numpy's allocations and writes the call's first drift out as the serial one does: in
-# one-process A/Bs other spellings of the same code ran 3-8 % slower, from LLVM's code
-# layout alone.)
+# numpy's allocations for its per-call arrays, and both closures write the call's first
+# drift out rather than call a helper: in one-process A/Bs those other spellings of the
+# same code ran 3-8 % slower, from LLVM's code layout alone.)
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
@@ -640,10 +640,12 @@ def _outcome(step, st, bi, bj, kbad, mbad, mwhy):
 
 
 @numba.njit(inline="always")
-def _scratch(N, T, size):
-    """The per-call arrays: predicted velocities and spins, the force sums (one
-    accumulator per strip), the list's row and touching arrays, and phase 3's marks."""
-    return (zeros((N, 2), np.float64), zeros(N, np.float64), zeros((T, N, 3), np.float64),
+def _scratch(N, size):
+    """The serial call's arrays: predicted velocities and spins, the force sums (one
+    accumulator), the list's row and touching arrays, and phase 3's marks. (The threaded
+    closure allocates the same with numpy, one accumulator per strip: see "Compile
+    time" above.)"""
+    return (zeros((N, 2), np.float64), zeros(N, np.float64), zeros((1, N, 3), np.float64),
             empty(size, np.int32), empty(size, np.int32), empty(N, np.uint8))
 
 
@@ -835,7 +837,7 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
             use_vel = damping or friction
             n = p.n
             h = 0.5 * p.dt if nsteps > 0 else 0.0
-            vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], 1, nbr.size)
+            vp, wp, forces, row_of, cl, marks = _scratch(k.pos.shape[0], nbr.size)
             kap, row_of, cl = _entries(k.pos, k.radii, k.start, p, nbr, row_of, cl)
             lim2 = (0.5 * p.skin) ** 2
             n_builds = 0
