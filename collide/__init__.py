@@ -7,11 +7,17 @@ Importing collide switches JAX to float64 (``jax_enable_x64``): a silent float32
 restitution coefficient would be wrong. This is the package's only global state.
 """
 
-import jax as _jax
+import os as _os
+import sys as _sys
 
-_jax.config.update("jax_enable_x64", True)
+# jax loads with the solvers that use it (collision, calibrate, ode) and sympy with the
+# derivations (symbolic), so that a DEM user imports neither (2-5 s). jax reads
+# JAX_ENABLE_X64 when it is imported; one imported before collide is switched here.
+if "jax" in _sys.modules:
+    _sys.modules["jax"].config.update("jax_enable_x64", True)
+else:
+    _os.environ["JAX_ENABLE_X64"] = "1"
 
-from . import symbolic  # noqa: E402
 from .materials import MATERIALS, Material, Pair, material, pair  # noqa: E402
 from .scaling import Analogue, System, find_analogue, naive_scale, scale  # noqa: E402
 
@@ -33,7 +39,7 @@ def __getattr__(name):
     if name in _LAZY:
         module = importlib.import_module(f".{_LAZY[name]}", __name__)
         return getattr(module, name)
-    if name in ("dem", "export", "collision", "contact", "calibrate"):
+    if name in ("dem", "export", "collision", "contact", "calibrate", "symbolic"):
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'collide' has no attribute {name!r}")
 

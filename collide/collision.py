@@ -45,9 +45,9 @@ P. Müller and T. Pöschel, Phys. Rev. E 84, 021302 (2011), doi:10.1103/PhysRevE
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
-import jax
 import numpy as np
 
 from . import _generated as gen
@@ -81,8 +81,10 @@ _PADE = {
 
 
 def _is_jax(*values):
-    """True when any value is a jax array or tracer: the jax.numpy route."""
-    return any(isinstance(v, jax.Array) for v in values)
+    """True when any value is a jax array or tracer: the jax.numpy route. (Without jax
+    imported there is none: collide imports jax only for the values that need it.)"""
+    jax = sys.modules.get("jax")
+    return jax is not None and any(isinstance(v, jax.Array) for v in values)
 
 
 def _check_jax(name, value, valid, ok):

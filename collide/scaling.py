@@ -22,7 +22,6 @@ from functools import lru_cache
 import numpy as np
 
 from . import _validate as check
-from . import symbolic
 from ._dims import dims_of, label, quantity
 from .materials import MATERIALS, Material
 from .tolerance import b_exponent, within_band
@@ -33,6 +32,8 @@ __all__ = ["System", "scale", "naive_scale", "scale_factor", "alpha_range", "fin
 
 @lru_cache(maxsize=None)
 def _exponent(dim: tuple) -> float:
+    from . import symbolic  # (sympy: on first use)
+
     return float(symbolic.similarity_exponent(*dim))
 
 

@@ -27,7 +27,6 @@ from functools import lru_cache
 from importlib import resources
 
 from . import _validate as check
-from . import symbolic
 
 __all__ = ["b_exponent", "b_ratio", "load_band", "within_band", "BandVerdict"]
 
@@ -36,6 +35,8 @@ __all__ = ["b_exponent", "b_ratio", "load_band", "within_band", "BandVerdict"]
 def b_exponent() -> float:
     """The exponent of kappa (so of E = Y/(rho(1-nu^2))) in b (eq. 6): 2/5, from
     :data:`collide.symbolic.b_expr`."""
+    from . import symbolic  # (sympy: on first use)
+
     return float(symbolic.b_expr.as_powers_dict()[symbolic.kappa])
 
 

@@ -15,8 +15,8 @@ import numpy as np
 from .. import _validate as check
 from .. import contact
 from ..errors import InputError, SimulationError
-from .kernel import (BELOW_BASE, BLOCK, OK, OVERLAP, STATUS, TUNNEL, Kernel, Params,
-                     make_advance)
+from .compiling import compiled
+from .kernel import BELOW_BASE, BLOCK, OK, OVERLAP, STATUS, TUNNEL, Kernel, Params
 from .neighbours import min_length
 from .scene import Scene
 
@@ -249,6 +249,11 @@ def _flags(scene):
     return (scene.friction, scene.rotation, scene.damping)
 
 
+def _run(scene, k, p, nbr, built, nsteps, threads=1):
+    """The compiled kernel's ``advance(k, p, nbr, built, nsteps)`` for the scene's terms."""
+    return compiled(*_flags(scene), threads, k, p, nbr)(k, p, nbr, built, nsteps)
+
+
 def initial_state(scene: Scene) -> State:
     """The state at t = 0: the scene's positions, velocities and spins, with their forces
     and a neighbour list."""
@@ -259,8 +264,7 @@ def initial_state(scene: Scene) -> State:
                spins=scene.spins, accelerations=zeros, angular_accelerations=np.zeros(n),
                previous_accelerations=zeros, previous_angular_accelerations=np.zeros(n))
     k, nbr, built = _kernel(scene, Arrays.of(scene), st)
-    status, _, _, nbr, _, bi, bj, worst = make_advance(*_flags(scene))(
-        k, params(scene, 0.0), nbr, built, 0)
+    status, _, _, nbr, _, bi, bj, worst = _run(scene, k, params(scene, 0.0), nbr, built, 0)
     if status != OK:
         i, j = (int(k.order[bi]), int(k.order[bj]) if bj < n else int(bj))
         raise InputError(f"positions are invalid: spheres {i} and {j} overlap by "
@@ -288,7 +292,7 @@ def contact_forces(scene: Scene, positions, velocities=None, spins=None, *,
     arrays = Arrays.of(sc)
     k, nbr, built = _kernel(sc, arrays, st, capacity)
     p = params(sc, 0.0)._replace(gx=0.0, gy=0.0, max_overlap=np.inf)
-    _, _, _, nbr, _, _, _, worst = make_advance(*_flags(sc))(k, p, nbr, built, 0)
+    _, _, _, nbr, _, _, _, worst = _run(sc, k, p, nbr, built, 0)
     if stats is not None:
         stats.update(capacity=int(nbr.size), max_compression=float(worst))
     force, torque = np.empty((n, 2)), np.empty(n)
@@ -335,8 +339,8 @@ def advance(scene: Scene, state: State, nsteps: int, dt: float, *, arrays: Array
     arrays = Arrays.of(scene) if arrays is None else arrays
     n = scene.n
     k, nbr, built = _kernel(scene, arrays, state, nbr_capacity)
-    status, done, n_builds, nbr, max_disp, bi, bj, worst = make_advance(
-        *_flags(scene), threads)(k, params(scene, dt), nbr, built, nsteps)
+    status, done, n_builds, nbr, max_disp, bi, bj, worst = _run(
+        scene, k, params(scene, dt), nbr, built, nsteps, threads)
     if stats is not None:
         stats.update(n_builds=int(n_builds), capacity=int(nbr.size),
                      max_displacement=float(max_disp), max_compression=float(worst))
