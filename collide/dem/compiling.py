@@ -116,6 +116,8 @@ def compiled(friction: bool, rotation: bool, damping: bool, threads: int, k, p, 
 def _start(sigs):
     """The second process, compiling ``sigs`` into numba's cache (None if it cannot
     start)."""
+    if not sys.executable:  # (an embedded interpreter)
+        return None
     root = str(Path(K.__file__).resolve().parents[2])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [x for x in [os.environ.get("PYTHONPATH")] if x]))
