@@ -88,6 +88,8 @@ MODULES = {
     "collide/dem/neighbours.py": (6, [T + "test_dem_neighbours.py"]),
     "collide/dem/simulate.py": (6, [T + "test_dem_collision.py", T + "test_dem_run.py",
                                     T + "test_dem_conservation.py"]),
+    # (its tests compile cold in fresh processes, with caches of their own)
+    "collide/dem/compiling.py": (5, [T + "test_dem_compiling.py"]),
     "collide/export/deck.py": (3, [T + "test_export_deck.py", T + "test_export_lammps.py"]),
     "collide/export/classes.py": (3, [T + "test_export_classes.py", T + "test_export_lammps.py"]),
     "collide/export/scene_deck.py": (4, [T + "test_export_deck.py", T + "test_export_lammps.py"]),

@@ -188,12 +188,10 @@ class Kernel(NamedTuple):
 # by numba and the flags passed as literals (numba.literally): 0.82x the cold compile of
 # the default scene's first step (docs/measured/issue11/s9/); the loops in the closures,
 # the allocations and views and the shorter argument lists: 0.76x again
-# (docs/measured/issue11/s13/); on a cold cache, _rebuild compiled in a second process
-# (collide.dem.compiling): 0.78x again (docs/measured/issue11/s14/). The same results
-# bit for bit. (The threaded closure keeps numpy's allocations for its per-call arrays,
-# and both closures write the call's first drift out rather than call a helper: in
-# one-process A/Bs those other spellings of the same code ran 3-8 % slower, from LLVM's
-# code layout alone.)
+# (docs/measured/issue11/s13/). The same results bit for bit. (The threaded closure keeps
+# numpy's allocations for its per-call arrays, and both closures write the call's first
+# drift out rather than call a helper: in one-process A/Bs those other spellings of the
+# same code ran 3-8 % slower, from LLVM's code layout alone.)
 
 #: LLVM flags of the compiled step: "afn" lets it evaluate pow(x, 1/2) and pow(x, 3/2) of
 #: the generated laws with sqrt (+45 % speed), "arcp" and "contract" allow reciprocals and
