@@ -408,10 +408,11 @@ def damping_si(impact_speed, *, Y, nu, rho, A, radius_1, radius_2=None, Y_2=None
 def _finite_b(b, impact_speed, radius):
     """NumPy b: an overflow reported against the inputs that caused it."""
     if not np.all(np.isfinite(b)) or np.any(b < 0):
+        flat = np.asarray(b).reshape(-1)  # (name the first bad value of an array)
         raise InputError(
             f"radius_1 = {radius!r}, impact_speed = {impact_speed!r} are invalid: "
-            f"b = {np.asarray(b).reshape(-1)[0]!r} is not a finite number (overflow); "
-            "keep R, g within about 1e-100 .. 1e100")
+            f"b = {flat[~(np.isfinite(flat) & (flat >= 0))][0]!r} is not a finite number "
+            "(overflow); keep R, g within about 1e-100 .. 1e100")
     return _shape_like(b, b)
 
 

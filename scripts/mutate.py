@@ -133,6 +133,13 @@ HAND = [
 # mutants judged equivalent (no observable behaviour changes) or unreachable, by hand,
 # with the reason; excluded from the kill rate (docs/mutation.md lists them)
 EQUIVALENT = {
+    "ma8d04a": "np.empty(0) -> np.empty(1) in the _Rows record compiling.signatures builds "
+               "for its numba type: typeof depends on dtype, ndim and layout, not on size",
+    "m5e784c": "True -> False as the built flag of the closure's signature in compiling's "
+               "cache check: numba types both as boolean (no literal there)",
+    "m8e3348": "radius_1 dropped from the names in collision._pair's overflow branch: "
+               "unreachable, materials.pair already raises an InputError naming the radius "
+               "for every mass or kappa beyond float64 (it catches ArithmeticError)",
     "m776ae3": "y > ymax -> y >= ymax in build_cells' scan of the spheres' range: on "
                "equality ymax is set to the value it already has",
     "m7d5029": "solve() pads the batch to a power of two: (n+1).bit_length() only pads more",

@@ -303,6 +303,30 @@ def test_damping_si_hand_worked_and_overflow_named():
             collision.damping_si(1.0, Y=STEEL.Y, nu=STEEL.nu, rho=STEEL.rho, A=A, radius_1=r)
 
 
+@pytest.mark.parametrize("radius_1, radius_2, name", [
+    (1e300, None, "radius_1"), (1e-300, None, "radius_1"), (1e300, math.inf, "radius_1"),
+    (0.05, 1e-300, "radius_2"), (1e-300, 0.05, "radius_1")])
+def test_an_overflowing_pair_names_the_radius_that_caused_it(radius_1, radius_2, name):
+    # the radius whose mass leaves float64 is named (the first where both would), never a
+    # wall (inf) or a second radius not given
+    for fn in (collision.damping_parameter, collision.collision_for):
+        with pytest.raises(InputError, match=f"^{name} = .* is invalid: .*float64"):
+            fn(1.0, "chute", radius_1, radius_2=radius_2)
+
+
+@pytest.mark.parametrize("speed", [1e300, [1.0, 1e300]])
+def test_a_b_beyond_float64_is_refused_with_its_inputs(speed):
+    # b = 8.3e3 A g^(1/5) (kappa/m_eff)^(2/5) for the chute's 5 cm spheres: A = 1e300 s and
+    # g = 1e300 m/s overflow (inf), A = 1e300 with g = 1 m/s does not (8.3e303)
+    with np.errstate(over="ignore"):
+        with pytest.raises(InputError, match=r"^radius_1 = 0\.05, impact_speed = .* are "
+                                             r"invalid: b = .*inf"):
+            collision.damping_parameter(speed, "chute", 0.05, A=1e300)
+        b = collision.damping_parameter(1.0, "chute", 0.05, A=1e300)
+    assert b == pytest.approx(collision.damping_parameter(1.0, "chute", 0.05, A=1.0) * 1e300,
+                              rel=1e-12)
+
+
 def test_alpha_range_of_a_material_hand_worked():
     """Under scale() Y' = alpha Y and A' = sqrt(alpha) A (rho, nu invariant), each within
     1e-100 .. 1e100: for the chute material (Y = 8e9 Pa, A = 2e-5 s) alpha is in
