@@ -11,7 +11,6 @@ does not pick up.
 from __future__ import annotations
 
 import multiprocessing
-import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 __all__ = ["Batch", "default_jobs", "map_jobs"]
@@ -19,10 +18,9 @@ __all__ = ["Batch", "default_jobs", "map_jobs"]
 
 def default_jobs() -> int:
     """The number of cores this process may use (``os.sched_getaffinity``)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    from collide import _cores
+
+    return _cores.usable()
 
 
 class Batch:
