@@ -11,13 +11,14 @@ compiled or cached and compiles only itself (0.78x the one-process cold compile 
 the default scene here: docs/measured/issue11/s14/). The code is the same, so are the
 results.
 
-The signatures are those the closure's own typing asks for (:func:`signatures`;
+The signatures are those the closure's own typing asks for (``signatures()``;
 tests/test_dem_compiling.py checks them against a plain compile). A wrong one would
 only compile a function twice (or, if numba refused it, compile it later, in the
 closure's typing). Anything that goes wrong in the second process leaves the compile to
-this one, as without it; a timeout or Ctrl-C stops it. ``COLLIDE_COMPILE_PROCESSES=1``
-turns it off. It reads numba's private cache index (``Dispatcher._cache``) to tell a cold cache from
-a warm one.
+this one, as without it; a timeout or Ctrl-C stops it. The environment variable
+``COLLIDE_COMPILE_PROCESSES`` is 2 (or unset: the default) or 1 (always one process).
+It reads numba's private cache index (``Dispatcher._cache``) to tell a cold cache from a
+warm one.
 """
 
 from __future__ import annotations
@@ -32,19 +33,14 @@ import numba
 import numpy as np
 from numba.core import types
 
+from .. import _cores
+from ..errors import InputError
 from . import kernel as K
 
-__all__ = ["compiled", "signatures"]
+__all__ = ["compiled"]
 
 #: seconds to wait for the second process (it takes 5-7 s here; then this one goes on)
 WAIT_S = 120.0
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # (not on Linux)
-        return os.cpu_count() or 1
 
 
 def signatures(k, p, nbr, friction, rotation, damping):
@@ -86,22 +82,27 @@ def _is_cached(fn, args) -> bool:
         return True
 
 
+def _processes() -> int:
+    """``COLLIDE_COMPILE_PROCESSES``: 2 (unset or empty: the default) or 1."""
+    value = os.environ.get("COLLIDE_COMPILE_PROCESSES", "").strip()
+    if value not in ("", "1", "2"):
+        raise InputError(f"COLLIDE_COMPILE_PROCESSES = {value!r} is invalid: must be 1 (compile "
+                         "in one process) or 2 (a cold compile in two; the default)")
+    return int(value or 2)
+
+
 def compiled(friction: bool, rotation: bool, damping: bool, threads: int, k, p, nbr):
     """:func:`~collide.dem.kernel.make_advance`'s function, compiled for these arguments
-    (called with ``built`` and ``nsteps`` next)."""
+    (called with ``built`` and ``nsteps`` next). Internal to :mod:`collide.dem.simulate`,
+    which builds the arguments."""
     fn = K.make_advance(friction, rotation, damping, threads)
-    if (threads > 1 or fn.overloads or os.environ.get("COLLIDE_COMPILE_PROCESSES") == "1"
-            or _cores() < 2 or _is_cached(fn, (k, p, nbr, True, 0))):
+    if (_processes() == 1 or threads > 1 or fn.overloads or _cores.usable() < 2
+            or _is_cached(fn, (k, p, nbr, True, 0))):
         return fn
     sigs = signatures(k, p, nbr, friction, rotation, damping)
     child = _start({name: sigs[name] for name in CHILD})
     try:
-        for name, sig in sigs.items():
-            if name not in CHILD:
-                try:
-                    getattr(K, name).compile(sig)
-                except Exception:  # (a signature numba does not take: the closure
-                    pass  # compiles what it needs; the tests check that none is wrong)
+        _prefetch({name: sig for name, sig in sigs.items() if name not in CHILD})
         if child is not None:
             child.wait(WAIT_S)
     except BaseException as exc:  # (a timeout, Ctrl-C: leave no process behind)
@@ -111,6 +112,16 @@ def compiled(friction: bool, rotation: bool, damping: bool, threads: int, k, p, 
         if not isinstance(exc, subprocess.TimeoutExpired):
             raise
     return fn
+
+
+def _prefetch(sigs):
+    """Compile {name: signature} here; one numba refuses is left to the closure's typing
+    (the tests check that none is wrong)."""
+    for name, sig in sigs.items():
+        try:
+            getattr(K, name).compile(sig)
+        except Exception:
+            pass
 
 
 def _start(sigs):

@@ -134,3 +134,40 @@ def test_resume_with_another_dt_is_refused_naming_dt(tmp_path):
     with pytest.raises(ValueError, match=r"dt = .*must match"):
         run(s, 0.02, out=tmp_path, dt=1e-5, progress=False)
     assert math.isfinite(json.loads((tmp_path / "summary.json").read_text())["time"])
+
+
+# --- COLLIDE_COMPILE_PROCESSES (collide.dem.compiling): 1 or 2, anything else refused ---
+@pytest.mark.parametrize("value", ["0", "3", "-1", "1.5", "yes", "two"])
+def test_a_bad_compile_processes_value_is_refused_naming_it(value, monkeypatch):
+    from collide.dem import advance, initial_state, suggest_timestep
+    from collide.errors import InputError
+
+    s = chute_scene(n_particles=10, length=1.0, seed=1)
+    st = initial_state(s)
+    monkeypatch.setenv("COLLIDE_COMPILE_PROCESSES", value)
+    # (refused whether or not this process has compiled the kernel already)
+    with pytest.raises(InputError, match=rf"^COLLIDE_COMPILE_PROCESSES = '{value}' is invalid: "
+                                         r"must be 1 .* or 2"):
+        advance(s, st, 2, suggest_timestep(s))
+    with pytest.raises(InputError, match="COLLIDE_COMPILE_PROCESSES"):
+        initial_state(s)
+
+
+@pytest.mark.parametrize("value", ["1", "2", " 2 ", ""])
+def test_the_compile_processes_values_accepted_give_the_same_run(value, monkeypatch):
+    from collide.dem import advance, initial_state, suggest_timestep
+
+    s = chute_scene(n_particles=10, length=1.0, seed=1)
+    want = advance(s, initial_state(s), 5, suggest_timestep(s))
+    monkeypatch.setenv("COLLIDE_COMPILE_PROCESSES", value)
+    got = advance(s, initial_state(s), 5, suggest_timestep(s))
+    np.testing.assert_array_equal(got.positions, want.positions)
+    np.testing.assert_array_equal(got.velocities, want.velocities)
+
+
+def test_cli_chute_with_a_bad_compile_processes_value_exits_2(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("COLLIDE_COMPILE_PROCESSES", "0")
+    code, out, err = cli(["chute", "--particles", "10", "--duration", "0.01",
+                          "--output-interval", "0.005", "--out", tmp_path, "--no-progress"],
+                         capsys)
+    assert_one_line(code, out, err, expect=2, names=["COLLIDE_COMPILE_PROCESSES"])
