@@ -1,15 +1,17 @@
 """The kernel's first compile, split over two processes when numba's cache is cold.
 
 numba compiles one function at a time, under one lock, in one process. The serial
-kernel's callees fall into two independent halves: the neighbour-list build with the
+kernel's callees are independent of each other: the neighbour-list build with the
 reorder (:func:`~collide.dem.kernel._rebuild`, which compiles ``build_list`` and
-``build_cells``), and the phases of a step with the per-entry arrays and the drift.
-On a cold cache with two or more cores, :func:`compiled` starts a second Python
-process that compiles the first half into numba's cache while this one compiles the
-second; the closure of :func:`~collide.dem.kernel.make_advance` then finds every callee
-compiled or cached and compiles only itself (0.78x the one-process cold compile of
-the default scene here: docs/measured/issue11/s14/). The code is the same, so are the
-results.
+``build_cells``), and the six phases of a step. On a cold cache with two or more cores,
+:func:`compiled` starts a second process that compiles ``_rebuild`` into numba's cache,
+while this one compiles the phases; the phases are shared out through a pipe holding one
+byte per phase (longest first), which each process reads when it is free, so the two
+finish together whatever the load. The closure of :func:`~collide.dem.kernel.make_advance`
+then finds every callee compiled or cached and compiles only itself. The second process
+is a fork of this one on Linux when no other Python thread runs and JAX is not imported
+(it starts with numba imported and set up), else a fresh interpreter. The code is the same, so are the results;
+the measurements are in docs/measured/issue11/s14/ and s15/.
 
 The signatures are those the closure's own typing asks for (``signatures()``;
 tests/test_dem_compiling.py checks them against a plain compile). A wrong one would
@@ -23,10 +25,13 @@ warm one.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import pickle
 import subprocess
 import sys
+import threading
+import warnings
 from pathlib import Path
 
 import numba
@@ -39,7 +44,7 @@ from . import kernel as K
 
 __all__ = ["compiled"]
 
-#: seconds to wait for the second process (it takes 5-7 s here; then this one goes on)
+#: seconds to wait for the second process (it takes 3-5 s here; then this one goes on)
 WAIT_S = 120.0
 
 
@@ -69,8 +74,12 @@ def signatures(k, p, nbr, friction, rotation, damping):
     }
 
 
-#: the half the second process compiles (the rest is compiled here)
-CHILD = ("_rebuild",)
+#: what the second process compiles first (the neighbour-list build with the reorder)
+FIRST = "_rebuild"
+
+#: the step's phases, shared out between the two processes: each takes the next one left
+#: (longest first, so the two finish close together), the second once it has done FIRST
+SHARED = ("_finish_rows", "_pairs", "_drift", "_entries", "_touching", "_copy_velocities")
 
 
 def _is_cached(fn, args) -> bool:
@@ -100,35 +109,123 @@ def compiled(friction: bool, rotation: bool, damping: bool, threads: int, k, p, 
             or _is_cached(fn, (k, p, nbr, True, 0))):
         return fn
     sigs = signatures(k, p, nbr, friction, rotation, damping)
-    child = _start({name: sigs[name] for name in CHILD})
+    first, shared = (FIRST, sigs[FIRST]), [(name, sigs[name]) for name in SHARED]
+    fd = _tokens(len(shared))
     try:
-        _prefetch({name: sig for name, sig in sigs.items() if name not in CHILD})
-        if child is not None:
-            child.wait(WAIT_S)
-    except BaseException as exc:  # (a timeout, Ctrl-C: leave no process behind)
-        if child is not None:
-            child.kill()
-            child.wait()
-        if not isinstance(exc, subprocess.TimeoutExpired):
-            raise
+        child = _start(first, shared, fd)
+        try:
+            _share(shared, fd)
+            if child is not None:
+                child.wait(WAIT_S)
+        except BaseException as exc:  # (a timeout, Ctrl-C: leave no process behind)
+            if child is not None:
+                child.kill()
+                child.wait()
+            if not isinstance(exc, subprocess.TimeoutExpired):
+                raise
+    finally:
+        os.close(fd)
     return fn
 
 
-def _prefetch(sigs):
-    """Compile {name: signature} here; one numba refuses is left to the closure's typing
-    (the tests check that none is wrong)."""
-    for name, sig in sigs.items():
+def _tokens(n):
+    """The read end of a pipe that holds the bytes 0 to n - 1: whoever reads a byte
+    compiles that shared callee (a read of one byte is atomic; an empty pipe reads b"")."""
+    fd, w = os.pipe()
+    with open(w, "wb") as pipe:
+        pipe.write(bytes(range(n)))
+    return fd
+
+
+def _share(shared, fd):
+    """Compile the shared callees ``[(name, signature)]`` whose bytes this process reads
+    from the pipe ``fd``, until it is empty. One numba refuses is left to the closure's
+    typing (the tests check that none is wrong)."""
+    while token := os.read(fd, 1):
+        name, sig = shared[token[0]]
         try:
-            getattr(K, name).compile(sig)
+            _compile_one(name, sig)
         except Exception:
             pass
 
 
-def _start(sigs):
-    """The second process, compiling ``sigs`` into numba's cache (None if it cannot
-    start)."""
+def _compile_one(name, sig):
+    getattr(K, name).compile(sig)
+
+
+def _start(first, shared, fd):
+    """The second process: it compiles ``first`` into numba's cache, then takes its share
+    of ``shared`` from the pipe ``fd``. A fork of this one where that is safe, else a
+    fresh interpreter; None if neither starts."""
+    if _can_fork():
+        try:
+            return _fork(first, shared, fd)
+        except Exception:  # (no fork: e.g. in a daemonic multiprocessing worker)
+            pass
+    return _spawn(first, shared, fd)
+
+
+def _can_fork() -> bool:
+    # Linux, no other Python thread (it could hold a lock the fork needs) and no JAX (its
+    # runtime holds threads, and it warns at every fork)
+    return (sys.platform.startswith("linux") and threading.active_count() == 1
+            and "jax" not in sys.modules)
+
+
+class _Forked:
+    """A forked :class:`multiprocessing.Process` with the part of the
+    :class:`subprocess.Popen` interface :func:`compiled` uses."""
+
+    def __init__(self, process):
+        self.process = process
+
+    def wait(self, timeout=None):
+        self.process.join(timeout)
+        if self.process.exitcode is None:
+            raise subprocess.TimeoutExpired("fork", timeout)
+        return self.process.exitcode
+
+    def kill(self):
+        self.process.kill()
+
+    def poll(self):
+        return self.process.exitcode
+
+
+def _fork(first, shared, fd):
+    """A fork of this process (it starts with numba imported and set up: 1.1 s less than
+    a fresh interpreter here; docs/measured/issue11/s15/)."""
+    try:  # (numba's set-up, 0.5 s here: done before the fork, once for both)
+        K._rebuild.targetctx.refresh()
+    except Exception:
+        pass
+    process = multiprocessing.get_context("fork").Process(
+        target=_forked, args=(first, shared, fd), daemon=True)
+    with warnings.catch_warnings():  # (3.12+ warns of any thread, such as OpenBLAS's idle
+        warnings.simplefilter("ignore", DeprecationWarning)  # ones; the fork uses none)
+        process.start()
+    return _Forked(process)
+
+
+def _forked(first, shared, fd):
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    _second(first, shared, fd)
+
+
+def _second(first, shared, fd):
+    """What the second process does: ``first``, then its share of ``shared``."""
+    _compile_one(*first)
+    if fd is not None:
+        _share(shared, fd)
+
+
+def _spawn(first, shared, fd):
+    """A fresh interpreter (None if it cannot start)."""
     if not sys.executable:  # (an embedded interpreter)
         return None
+    fds = (fd,) if os.name == "posix" else ()
     root = str(Path(K.__file__).resolve().parents[2])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [x for x in [os.environ.get("PYTHONPATH")] if x]))
@@ -137,8 +234,8 @@ def _start(sigs):
             [sys.executable, "-P", "-c",  # (-P: this collide, not one in the cwd)
              "from collide.dem.compiling import _worker; _worker()"],
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            env=env)
-        child.stdin.write(pickle.dumps(sigs))
+            env=env, pass_fds=fds)
+        child.stdin.write(pickle.dumps((first, shared, fds[0] if fds else None)))
         child.stdin.close()
     except (OSError, pickle.PicklingError):
         return None
@@ -146,6 +243,5 @@ def _start(sigs):
 
 
 def _worker():
-    """The second process: compile the pickled {name: signature} from stdin."""
-    for name, sig in pickle.loads(sys.stdin.buffer.read()).items():
-        getattr(K, name).compile(sig)
+    """The spawned second process: :func:`_second` of the arguments pickled on stdin."""
+    _second(*pickle.loads(sys.stdin.buffer.read()))

@@ -315,10 +315,11 @@ def _run(scene, duration, dt, folder, resume, progress, steady_window, accepted,
         pending.clear()
         saved.update(step=state.step, time=state.time)
 
+    # compile or load the kernel outside the clock (and before the bar's thread starts:
+    # collide.dem.compiling forks only where no other thread runs)
+    advance(scene, state, 0, dt, arrays=arrays, threads=threads)
     bar = _progress_bar(scene, total_steps, state.step, dt) if progress else None
     stats, cap, wall, steps0 = {}, None, 0.0, state.step
-    # compile or load the kernel outside the clock
-    advance(scene, state, 0, dt, arrays=arrays, threads=threads)
     try:
         if folder is not None and resumed_from is None:
             checkpoint()
