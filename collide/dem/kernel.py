@@ -831,7 +831,7 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
     # (compiled closures with the flags as constants: called from Python with plain bools,
     # a numba.literally function re-runs its typing at every call, 1.25 s a call)
     if threads <= 1:
-        @numba.njit(**_JIT)
+        @numba.njit(**_JIT, no_cfunc_wrapper=True)
         def advance_serial(k, p, nbr, built, nsteps):
             """The serial stepping loop: the three phases a step."""
             use_vel = damping or friction
@@ -880,7 +880,7 @@ def make_advance(friction: bool, rotation: bool, damping: bool, threads: int = 1
 
         return advance_serial
 
-    @numba.njit(**_JIT, parallel=True)
+    @numba.njit(**_JIT, no_cfunc_wrapper=True, parallel=True)
     def advance_parallel(k, p, nbr, built, nsteps):
         """The stepping loop over ``threads`` strips: per step one parallel region for
         phases 1 and 2 of the strips (and phase 3 of their unlisted rows), one for the
