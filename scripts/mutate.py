@@ -142,6 +142,8 @@ EQUIVALENT = {
                "for every mass or kappa beyond float64 (it catches ArithmeticError)",
     "m776ae3": "y > ymax -> y >= ymax in build_cells' scan of the spheres' range: on "
                "equality ymax is set to the value it already has",
+    "m857f70": "d2max > max_disp -> d2max >= max_disp in the serial closure's largest "
+               "move since the build: on equality max_disp is set to the value it already has",
     "m7d5029": "solve() pads the batch to a power of two: (n+1).bit_length() only pads more",
     "m2efb56": "_max_rows is a cap on cell rows (4 N + 16): spheres beyond share the last "
                "row, which stays correct; 17 changes nothing observable",

@@ -29,6 +29,17 @@ def _logged(name, sig):  # (in both processes where they fork: who compiled what
     with open(log, "a") as f:
         f.write(json.dumps([os.getpid() == parent, name]) + "\n")
 compiling._compile_one = _logged
+if mode in ("split", "spawn"):  # this process holds its first phase until the second one
+    import glob                 # has cached _rebuild: the second then takes the next one
+    def _held(name, sig, first=[True]):
+        while first and os.getpid() == parent and time.time() - t0 < 120 and not glob.glob(
+                os.path.join(os.environ["NUMBA_CACHE_DIR"], "**", "*_rebuild*.nbi"),
+                recursive=True):
+            time.sleep(0.01)
+        first.clear()
+        _logged(name, sig)
+    t0 = time.time()
+    compiling._compile_one = _held
 signatures = compiling.signatures
 if mode == "refused":  # a signature numba refuses (too few arguments) is left out
     def _refused(*args):
@@ -130,15 +141,16 @@ def _compiled_here(run):
 
 @pytest.mark.parametrize("mode", ["split", "spawn"])
 def test_each_callee_is_compiled_once_in_one_of_the_two_processes(runs, mode):
-    # The second process compiled _rebuild and took some of the phases, this one the
-    # rest; what it compiled is a cache hit here, the closure compiled nothing again.
+    # The second process compiled _rebuild and took some of the phases (this one held
+    # its first until _rebuild was cached), this one the rest; what the second compiled
+    # is a cache hit here, the closure compiled nothing again.
     run = runs[mode]
     want = sorted(run["want"])
     assert run["exits"] == [0]
     hits = {n for n, h in run["hits"].items() if h}
     assert all(h in (0, 1) for h in run["hits"].values())
     here = _compiled_here(run)
-    assert "_rebuild" in hits
+    assert "_rebuild" in hits and len(hits) >= 2  # (_rebuild and at least one phase)
     assert sorted(hits | set(here)) == want and not hits & set(here)
     assert run["have"] == {n: [w] for n, w in run["want"].items()}
     if mode == "split":  # (forked: its own log says what it compiled)

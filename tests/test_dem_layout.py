@@ -419,6 +419,52 @@ def test_threads_name_the_serial_kernels_failing_sphere(flowing, threads, fault)
         assert fails[1] == fails[0], (trial, bad)
 
 
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threads_name_a_failing_move_in_a_strips_last_rows(flowing, threads):
+    """One sphere put high above the flow, falling at just under the largest move a step
+    (max_overlap of its radius): its move passes at the call's start, and gravity's g dt
+    makes the next one, in phase 3 of the first step, a tunnelling. Put in turn in rows
+    that phase 3 of the last strip finishes after its middle (``_split``'s rows e..n-1,
+    in the list the step builds), it is named as the serial kernel names it. (A mutant
+    naming row ``mbb - e`` for those rows survived the rest of the suite.)"""
+    from collide.dem import kernel as K
+    from collide.dem import simulate as S
+
+    s, dt = flowing
+    st = advance(s, initial_state(s), 200, dt)
+    n, p = s.n, S.params(s, dt)
+    top = st.positions[:, 1].max() + 20 * s.radii.max()
+
+    def last_rows(state):  # the list rows e..n-1 of the last strip, as user indices
+        k, nbr, _ = S._kernel(s, S.Arrays.of(s), state)
+        bounds = np.array([(t * n) // threads for t in range(threads + 1)])
+        e = int(K._split(bounds, *K._receivers(k.start, nbr, bounds, n))[-1, 1])
+        return set(k.order[e:n].tolist())
+
+    tried = 0
+    for i in sorted(last_rows(st))[:12]:
+        lim = p.max_overlap * s.radii[i]
+        v_half = -(lim - 0.5 * abs(p.gy) * dt * dt) / dt  # |v| dt just under lim
+        pos, vel = st.positions.copy(), st.velocities.copy()
+        acc = st.accelerations.copy()
+        pos[i, 1] = top
+        acc[i] = [p.gx, p.gy]  # (free: gravity only)
+        vel[i] = [-0.5 * dt * p.gx, v_half - 0.5 * dt * p.gy]
+        start = dataclasses.replace(st, positions=pos, velocities=vel, accelerations=acc)
+        built = advance(s, start, 1, dt, threads=threads)  # (its last step moves nothing)
+        tried += i in last_rows(built)
+        fails = []
+        for T in (1, threads):
+            with pytest.raises(SimulationError, match="tunnelling") as info:
+                advance(s, start, 5, dt, threads=T)
+            fails.append({key: info.value.failure[key]
+                          for key in ("check", "step", "sphere", "partner")})
+        assert fails[0] == {"check": "tunnelling", "step": st.step + 2, "sphere": i,
+                            "partner": None}
+        assert fails[1] == fails[0], i
+    assert tried >= 3  # (it was in those rows of the list the step built)
+
+
 @pytest.mark.parametrize("field", ["accelerations", "angular_accelerations",
                                    "previous_accelerations", "previous_angular_accelerations"])
 def test_non_finite_accelerations_are_refused(flowing, field):
