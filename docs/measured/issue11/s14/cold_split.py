@@ -35,22 +35,29 @@ def cold(checkout, env):
     return a, b, c, b + c
 
 
-def main():
-    this, filed = Path.cwd(), Path(sys.argv[1])
-    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 6
-    sides = {"split": (this, {"COLLIDE_COMPILE_PROCESSES": ""}),
-             "one process": (this, {"COLLIDE_COMPILE_PROCESSES": "1"}),
-             "filed": (filed, {})}
+def rotate(sides, rounds):
+    """{name: [cold(*sides[name]) per round]}, the order rotating round by round; prints
+    each round and the medians of the parts."""
     names = list(sides)
     got = {n: [] for n in names}
     for r in range(rounds):
-        for n in names[r % 3:] + names[:r % 3]:
+        for n in names[r % len(names):] + names[:r % len(names)]:
             got[n].append(cold(*sides[n]))
         print(f"round {r}: " + "; ".join(
             f"{n} " + " / ".join(f"{x:.2f}" for x in got[n][-1]) for n in names), flush=True)
     for k, part in enumerate(PARTS):
         print(f"{part:>15}: " + ", ".join(
             f"{n} {statistics.median(x[k] for x in got[n]):.2f} s" for n in names))
+    return got
+
+
+def main():
+    this, filed = Path.cwd(), Path(sys.argv[1])
+    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 6
+    sides = {"split": (this, {"COLLIDE_COMPILE_PROCESSES": ""}),
+             "one process": (this, {"COLLIDE_COMPILE_PROCESSES": "1"}),
+             "filed": (filed, {})}
+    got = rotate(sides, rounds)
     for k, part in ((1, "initial_state"), (3, "state + step")):
         ratios = [a[k] / b[k] for a, b in zip(got["split"], got["one process"])]
         q = statistics.quantiles(ratios, n=4) if rounds > 1 else [ratios[0]] * 3

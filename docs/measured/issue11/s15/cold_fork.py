@@ -18,21 +18,8 @@ import statistics
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s10"))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s9"))
-import cold_ab  # noqa: E402
-from cold_ab_parts import PARTS, SNIPPET  # noqa: E402
-
-
-def cold(checkout, env):
-    old = dict(os.environ)
-    os.environ.update(env)
-    try:
-        a, b, c = map(float, cold_ab.fresh_process(checkout, SNIPPET)[:3])
-    finally:
-        os.environ.clear()
-        os.environ.update(old)
-    return a, b, c, b + c
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s14"))
+from cold_split import rotate  # noqa: E402
 
 
 def main():
@@ -42,16 +29,7 @@ def main():
              "one process": (this, {"COLLIDE_COMPILE_PROCESSES": "1"}),
              "spawn (b3d2241)": (previous, {"COLLIDE_COMPILE_PROCESSES": ""}),
              "filed": (filed, {})}
-    names = list(sides)
-    got = {n: [] for n in names}
-    for r in range(rounds):
-        for n in names[r % 4:] + names[:r % 4]:
-            got[n].append(cold(*sides[n]))
-        print(f"round {r}: " + "; ".join(
-            f"{n} " + " / ".join(f"{x:.2f}" for x in got[n][-1]) for n in names), flush=True)
-    for k, part in enumerate(PARTS):
-        print(f"{part:>15}: " + ", ".join(
-            f"{n} {statistics.median(x[k] for x in got[n]):.2f} s" for n in names))
+    names, got = list(sides), rotate(sides, rounds)
     for other in ("spawn (b3d2241)", "one process"):
         ratios = [a[3] / b[3] for a, b in zip(got["fork"], got[other])]
         q = statistics.quantiles(ratios, n=4) if rounds > 1 else [ratios[0]] * 3
